@@ -1,0 +1,155 @@
+//! Boundary loops from the seeds (paper, section 2.2: "the vertices of the polygons simply
+//! correspond to the seed positions"), and the cheap per-step area estimate from them.
+//!
+//! Each body primitive's valid seeds form runs (its territory's arcs). Per object, every run's
+//! last seed is joined to the nearest unclaimed first seed of another run (greedy over
+//! distances, deterministic), which stitches the territories into closed loops. The area of a
+//! loop is Green's theorem split into pieces that are exact for circular arcs about the
+//! primitive centres joined by straight chords:
+//!
+//! `A = sum_runs [ sum_k 1/2 t_k t_(k+1) dtheta + 1/2 x_i x (P_last - P_first) ] + sum_joins 1/2 P_a x P_b`
+//!
+//! so a lone circle's estimate is exact, whatever the seed count.
+
+use glam::DVec2;
+
+use crate::state::{Primitives, Seed};
+
+/// One closed boundary loop of an object: `points[start..start+len]` in counter-clockwise order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundaryLoop {
+    pub object: u32,
+    pub start: u32,
+    pub len: u32,
+    /// Signed area (positive for an outer boundary, negative for a hole).
+    pub area: f64,
+}
+
+/// All loops of a frame.
+#[derive(Clone, Debug, Default)]
+pub struct Boundaries {
+    pub points: Vec<DVec2>,
+    pub loops: Vec<BoundaryLoop>,
+    runs: Vec<Run>,
+    pairs: Vec<(f64, u32, u32)>,
+    next: Vec<u32>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Run {
+    prim: u32,
+    first: u32,
+    len: u32,
+    closed: bool,
+}
+
+impl Boundaries {
+    /// Rebuilds the loops of every object. `members` lists each object's body primitives
+    /// (ascending), as `(object id, primitives)`. Returns nothing; read `loops`.
+    pub fn rebuild(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], members: &[(u32, Vec<u32>)]) {
+        self.points.clear();
+        self.loops.clear();
+        let dtheta = std::f64::consts::TAU / n as f64;
+        for (object, list) in members {
+            self.runs.clear();
+            for &i in list {
+                let s = &seeds[i as usize * n..(i as usize + 1) * n];
+                let nvalid = s.iter().filter(|x| x.valid()).count();
+                if nvalid == n {
+                    self.runs.push(Run { prim: i, first: 0, len: n as u32, closed: true });
+                    continue;
+                }
+                for k in 0..n {
+                    if s[k].valid() && !s[(k + n - 1) % n].valid() {
+                        let mut len = 0;
+                        while s[(k + len) % n].valid() {
+                            len += 1;
+                        }
+                        self.runs.push(Run { prim: i, first: k as u32, len: len as u32, closed: false });
+                    }
+                }
+            }
+            let point = |r: &Run, m: u32| -> DVec2 {
+                let k = ((r.first + m) as usize) % n;
+                prims.pos[r.prim as usize] + axes[k] * seeds[r.prim as usize * n + k].t
+            };
+            // Stitch open runs: end of a -> start of b, nearest first.
+            let open: Vec<u32> = (0..self.runs.len() as u32).filter(|&r| !self.runs[r as usize].closed).collect();
+            self.pairs.clear();
+            for &a in &open {
+                let ra = self.runs[a as usize];
+                let end = point(&ra, ra.len - 1);
+                for &b in &open {
+                    if a != b {
+                        let d = (point(&self.runs[b as usize], 0) - end).length_squared();
+                        self.pairs.push((d, a, b));
+                    }
+                }
+            }
+            self.pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+            self.next.clear();
+            self.next.resize(self.runs.len(), u32::MAX);
+            let mut claimed = vec![false; self.runs.len()];
+            for &(_, a, b) in &self.pairs {
+                if self.next[a as usize] == u32::MAX && !claimed[b as usize] {
+                    self.next[a as usize] = b;
+                    claimed[b as usize] = true;
+                }
+            }
+            for &a in &open {
+                if self.next[a as usize] == u32::MAX {
+                    let b = open.iter().copied().find(|&b| !claimed[b as usize]).unwrap_or(a);
+                    self.next[a as usize] = b;
+                    claimed[b as usize] = true;
+                }
+            }
+            // Walk loops.
+            let mut done = vec![false; self.runs.len()];
+            for r0 in 0..self.runs.len() {
+                if done[r0] {
+                    continue;
+                }
+                let origin = prims.pos[self.runs[r0].prim as usize];
+                let start = self.points.len() as u32;
+                let mut area = 0.0;
+                let mut r = r0;
+                loop {
+                    done[r] = true;
+                    let run = self.runs[r];
+                    let i = run.prim as usize;
+                    let base = i * n;
+                    for m in 0..run.len {
+                        self.points.push(point(&run, m));
+                    }
+                    let steps = if run.closed { run.len } else { run.len - 1 };
+                    for m in 0..steps {
+                        let ka = ((run.first + m) as usize) % n;
+                        let kb = (ka + 1) % n;
+                        area += 0.5 * seeds[base + ka].t * seeds[base + kb].t * dtheta;
+                    }
+                    if run.closed {
+                        break;
+                    }
+                    let c = prims.pos[i] - origin;
+                    let first = point(&run, 0) - origin;
+                    let last = point(&run, run.len - 1) - origin;
+                    area += 0.5 * c.perp_dot(last - first);
+                    let nr = self.next[r] as usize;
+                    let nfirst = point(&self.runs[nr], 0) - origin;
+                    area += 0.5 * last.perp_dot(nfirst);
+                    r = nr;
+                    if done[r] {
+                        break;
+                    }
+                }
+                let len = self.points.len() as u32 - start;
+                self.loops.push(BoundaryLoop { object: *object, start, len, area });
+            }
+        }
+    }
+
+    /// Points of one loop.
+    pub fn points_of(&self, l: &BoundaryLoop) -> &[DVec2] {
+        &self.points[l.start as usize..(l.start + l.len) as usize]
+    }
+}

@@ -1,0 +1,114 @@
+//! The read-only view of a world after a step: what renderers, the UI and reports read.
+
+use glam::DVec2;
+
+use crate::boundary::{BoundaryLoop, Boundaries};
+use crate::material::Material;
+use crate::migrate::Touching;
+use crate::obstacle::Obstacles;
+use crate::state::{Primitives, Seed};
+
+/// One object: a connected component of the influence graph.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectInfo {
+    /// Stable id (kept across steps while most of its primitives stay together).
+    pub id: u32,
+    /// Material of its first body primitive.
+    pub material: u16,
+    /// Indices of its body primitives, ascending.
+    pub bodies: Vec<u32>,
+    /// Number of bulge primitives attached to it.
+    pub bulges: u32,
+    /// Area from the seeds (the boundary loops' area, see `boundary`).
+    pub area: f64,
+    pub mass: f64,
+    /// Centre of mass and its velocity.
+    pub centre: DVec2,
+    pub velocity: DVec2,
+}
+
+/// Contact of one object with another object or with the obstacles, summed over seeds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    pub object: u32,
+    pub with: Touching,
+    /// Total reaction on `object` from its own squashed seeds.
+    pub force: DVec2,
+    /// Largest `-c` among those seeds.
+    pub max_compression: f64,
+    pub seeds: u32,
+}
+
+/// Wall-clock time of each phase of the last step, in milliseconds (a phase the scene does not
+/// use is never timed and reads 0).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    pub neighbours: f64,
+    pub migrate: f64,
+    pub forces: f64,
+    pub cohesion: f64,
+    pub influence: f64,
+    pub integrate: f64,
+    pub boundary: f64,
+}
+
+/// Figures of the last step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepMetrics {
+    pub step: u64,
+    pub substeps: u32,
+    pub step_ms: f64,
+    pub phase_ms: PhaseTimes,
+    /// Field evaluations by the root finder over the whole step.
+    pub field_evals: u64,
+    /// Seed migrations over the whole step (seeds x substeps).
+    pub seed_migrations: u64,
+    pub evals_per_seed_mean: f64,
+    pub evals_per_seed_max: u32,
+    pub objects: usize,
+    pub contacts: usize,
+    pub squashed_seeds: usize,
+    pub fusions: u32,
+    pub splits: u32,
+    pub kinetic_energy: f64,
+}
+
+/// Everything a step produced, borrowed from the world.
+#[derive(Clone, Copy)]
+pub struct Frame<'a> {
+    pub step: u64,
+    pub time: f64,
+    pub size: DVec2,
+    pub primitives: &'a Primitives,
+    /// Number of body primitives (they come first in `primitives`; bulges follow).
+    pub bodies: usize,
+    /// Seeds of body primitive `i`: `seeds[i * seeds_per_primitive..][..seeds_per_primitive]`.
+    pub seeds: &'a [Seed],
+    pub seeds_per_primitive: usize,
+    pub axes: &'a [DVec2],
+    pub objects: &'a [ObjectInfo],
+    pub contacts: &'a [Contact],
+    pub boundaries: &'a Boundaries,
+    pub obstacles: &'a Obstacles,
+    pub materials: &'a [Material],
+    pub metrics: &'a StepMetrics,
+}
+
+impl<'a> Frame<'a> {
+    /// World position of seed `k` of body primitive `i`.
+    pub fn seed_position(&self, i: usize, k: usize) -> DVec2 {
+        self.primitives.pos[i] + self.axes[k] * self.seeds[i * self.seeds_per_primitive + k].t
+    }
+
+    pub fn seeds_of(&self, i: usize) -> &'a [Seed] {
+        &self.seeds[i * self.seeds_per_primitive..(i + 1) * self.seeds_per_primitive]
+    }
+
+    pub fn loops(&self) -> &'a [BoundaryLoop] {
+        &self.boundaries.loops
+    }
+
+    pub fn object(&self, id: u32) -> Option<&'a ObjectInfo> {
+        self.objects.iter().find(|o| o.id == id)
+    }
+}

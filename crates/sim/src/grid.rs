@@ -1,0 +1,135 @@
+//! Uniform-grid neighbour search. Every field evaluation and pair force in the step goes
+//! through these lists: no all-pairs loop.
+
+use glam::DVec2;
+
+/// Primitives bucketed into square cells of side `cell` (at least the largest interaction
+/// distance `R_i + R_j`, so a 3 x 3 block of cells holds every neighbour).
+#[derive(Clone, Debug, Default)]
+pub struct Grid {
+    origin: DVec2,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Grid {
+    /// Rebuilds the grid over `lo..hi` for the given centres (centres outside fall in the
+    /// border cells, which only costs a few more candidates).
+    pub fn rebuild(&mut self, centres: &[DVec2], lo: DVec2, hi: DVec2, cell: f64) {
+        self.origin = lo;
+        self.cell = cell;
+        let span = (hi - lo).max(DVec2::splat(cell));
+        self.nx = ((span.x / cell).ceil() as usize).clamp(1, 4096);
+        self.ny = ((span.y / cell).ceil() as usize).clamp(1, 4096);
+        let ncell = self.nx * self.ny;
+        self.start.clear();
+        self.start.resize(ncell + 1, 0);
+        for &c in centres {
+            let k = self.cell_of(c);
+            self.start[k + 1] += 1;
+        }
+        for k in 0..ncell {
+            self.start[k + 1] += self.start[k];
+        }
+        self.items.clear();
+        self.items.resize(centres.len(), 0);
+        let mut fill: Vec<u32> = self.start[..ncell].to_vec();
+        for (i, &c) in centres.iter().enumerate() {
+            let k = self.cell_of(c);
+            self.items[fill[k] as usize] = i as u32;
+            fill[k] += 1;
+        }
+    }
+
+    fn coords(&self, p: DVec2) -> (usize, usize) {
+        let q = (p - self.origin) / self.cell;
+        let cx = if q.x.is_finite() { q.x.floor().clamp(0.0, (self.nx - 1) as f64) as usize } else { 0 };
+        let cy = if q.y.is_finite() { q.y.floor().clamp(0.0, (self.ny - 1) as f64) as usize } else { 0 };
+        (cx, cy)
+    }
+
+    fn cell_of(&self, p: DVec2) -> usize {
+        let (cx, cy) = self.coords(p);
+        cy * self.nx + cx
+    }
+
+    /// Calls `f` for every item in the 3 x 3 block of cells around `p`.
+    pub fn for_each_near(&self, p: DVec2, mut f: impl FnMut(u32)) {
+        let (cx, cy) = self.coords(p);
+        for y in cy.saturating_sub(1)..=(cy + 1).min(self.ny - 1) {
+            let row = y * self.nx;
+            let a = self.start[row + cx.saturating_sub(1)] as usize;
+            let b = self.start[row + (cx + 1).min(self.nx - 1) + 1] as usize;
+            for &i in &self.items[a..b] {
+                f(i);
+            }
+        }
+    }
+}
+
+/// Per-primitive neighbour lists in one flat buffer: `list[start[i]..start[i+1]]` holds every
+/// `j` (including `i`) with `|x_i - x_j| < R_i + R_j`, sorted by (object, index) so that the
+/// primitives of one object are contiguous.
+#[derive(Clone, Debug, Default)]
+pub struct Neighbours {
+    pub start: Vec<u32>,
+    pub list: Vec<u32>,
+}
+
+impl Neighbours {
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.list[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Rebuilds the lists from the grid.
+    pub fn rebuild(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32]) {
+        self.start.clear();
+        self.list.clear();
+        self.start.push(0);
+        for (i, &c) in centres.iter().enumerate() {
+            let first = self.list.len();
+            grid.for_each_near(c, |j| {
+                let reach = radii[i] + radii[j as usize];
+                if (centres[j as usize] - c).length_squared() < reach * reach {
+                    self.list.push(j);
+                }
+            });
+            self.list[first..].sort_unstable_by_key(|&j| (objects[j as usize], j));
+            self.start.push(self.list.len() as u32);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_match_brute_force() {
+        let mut centres = Vec::new();
+        let mut s = 12345u64;
+        for _ in 0..300 {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let x = (s >> 11) as f64 / (1u64 << 53) as f64 * 700.0;
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let y = (s >> 11) as f64 / (1u64 << 53) as f64 * 700.0;
+            centres.push(DVec2::new(x, y));
+        }
+        let radii: Vec<f64> = (0..300).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
+        let objects: Vec<u32> = (0..300).map(|i| (i % 7) as u32).collect();
+        let mut g = Grid::default();
+        g.rebuild(&centres, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0);
+        let mut nb = Neighbours::default();
+        nb.rebuild(&g, &centres, &radii, &objects);
+        for i in 0..300 {
+            let mut brute: Vec<u32> = (0..300u32)
+                .filter(|&j| (centres[j as usize] - centres[i]).length() < radii[i] + radii[j as usize])
+                .collect();
+            brute.sort_unstable_by_key(|&j| (objects[j as usize], j));
+            assert_eq!(nb.of(i), &brute[..]);
+        }
+    }
+}

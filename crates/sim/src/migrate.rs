@@ -1,0 +1,161 @@
+//! One primitive's share of a substep: migrate its seeds to the iso-contour (section 2.2),
+//! classify them (valid, eq. [3]; squashed, c < 0), and sum the reaction forces of its
+//! squashed seeds (eq. [6]). Each primitive writes only its own seeds and its own output, so
+//! the work runs in parallel with results independent of the thread count.
+
+use glam::DVec2;
+
+use crate::field::{for_each_contracting, seed_sample};
+use crate::kernel::ISO;
+use crate::material::BlendTable;
+use crate::obstacle::Obstacles;
+use crate::root::{migrate, Ending};
+use crate::scene::ContactParams;
+use crate::grid::Neighbours;
+use crate::state::{flags, Primitives, Seed, NONE};
+
+/// What a contact piece touches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Touching {
+    Object(u32),
+    Obstacle,
+}
+
+/// The reaction of one squashed seed.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactPiece {
+    pub with: Touching,
+    /// Force on the seed's primitive.
+    pub force: DVec2,
+    /// `-c` of this contact at the seed.
+    pub compression: f64,
+}
+
+/// A primitive's output for one substep (buffers reused between substeps).
+#[derive(Clone, Debug, Default)]
+pub struct PrimOut {
+    /// Sum of the reactions on this primitive.
+    pub force: DVec2,
+    /// Equal and opposite reactions on primitives of other objects.
+    pub reactions: Vec<(u32, DVec2)>,
+    /// Primitives of the same object that invalidate one of its seeds (influence edges).
+    pub edges: Vec<u32>,
+    /// Primitives of other objects this one fuses with (contact past the pair's threshold).
+    pub fuse: Vec<u32>,
+    pub contacts: Vec<ContactPiece>,
+    /// `sum (-c) w` over the valid squashed seeds: the contact load (sets the damping bound).
+    pub load: f64,
+    pub evals: u32,
+    pub max_evals: u32,
+    near: Vec<u16>,
+}
+
+/// Everything the job reads.
+pub struct Ctx<'a> {
+    pub prims: &'a Primitives,
+    pub nbrs: &'a Neighbours,
+    pub axes: &'a [DVec2],
+    pub obstacles: &'a Obstacles,
+    pub blend: &'a BlendTable,
+    pub contact: ContactParams,
+    pub tolerance: f64,
+    /// Whether any pair of materials may fuse (else fusion checks are skipped).
+    pub fusion: bool,
+}
+
+/// Migrates the seeds of body primitive `i` and computes its contact output.
+pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut) {
+    let prims = ctx.prims;
+    out.force = DVec2::ZERO;
+    out.reactions.clear();
+    out.edges.clear();
+    out.fuse.clear();
+    out.contacts.clear();
+    out.load = 0.0;
+    out.evals = 0;
+    out.max_evals = 0;
+    let x = prims.pos[i];
+    let v = prims.vel[i];
+    let r = prims.radius[i];
+    let nbrs = ctx.nbrs.of(i);
+    let has_obstacles = !ctx.obstacles.is_empty();
+    let near_walls = has_obstacles && ctx.obstacles.near(x, r, &mut out.near);
+    let check_obstacles = near_walls || !out.near.is_empty();
+    let dtheta = std::f64::consts::TAU / seeds.len() as f64;
+    let (kc, lambda) = (ctx.contact.stiffness, ctx.contact.damping);
+    for (k, seed) in seeds.iter_mut().enumerate() {
+        let u = ctx.axes[k];
+        let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
+        let t_hi = hit.map_or(r, |h| h.t);
+        let m = migrate(seed.t, t_hi, ctx.tolerance, |t| seed_sample(prims, nbrs, i, x + u * t, u));
+        out.evals += m.evals;
+        out.max_evals = out.max_evals.max(m.evals);
+        let s = m.sample;
+        let p = x + u * m.t;
+        let mut f = 0u8;
+        let valid = !(s.dominant > s.own);
+        if valid {
+            f |= flags::VALID;
+        } else {
+            out.edges.push(s.dominant_j);
+        }
+        let clamped = m.ending == Ending::AtHigh && hit.is_some();
+        let c_obstacle = if clamped { (ISO - s.g).min(0.0) } else { 0.0 };
+        let c = s.contraction + c_obstacle;
+        if c < 0.0 {
+            f |= flags::SQUASHED;
+        }
+        match m.ending {
+            Ending::AtHigh if clamped => f |= flags::CLAMPED,
+            Ending::AtHigh => f |= flags::AT_MAX,
+            Ending::AtZero => f |= flags::COLLAPSED,
+            Ending::Root => {}
+        }
+        *seed = Seed { t: m.t, c, flags: f, evals: m.evals.min(255) as u8, dominated_by: if valid { NONE } else { s.dominant_j } };
+        if !valid || c >= 0.0 {
+            continue;
+        }
+        // Reaction of a squashed seed (eq. [6]): R = k_c (-c) (1 - lambda v_n) N w, w its arc length.
+        let w = m.t * dtheta;
+        out.load += -c * w;
+        if let Some(hit) = hit.filter(|_| clamped) {
+            let n = hit.normal;
+            let mag = w * -c_obstacle * kc * (1.0 - lambda * v.dot(n)).max(0.0);
+            out.force += n * mag;
+            out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c_obstacle });
+        }
+        if s.contraction < 0.0 {
+            for_each_contracting(prims, nbrs, i, p, |b| {
+                let gl = b.gradient.length();
+                if gl <= 0.0 {
+                    return;
+                }
+                let n = -b.gradient / gl;
+                let cb = b.field - ISO;
+                let mag = w * cb * kc * (1.0 - lambda * (v - b.velocity).dot(n)).max(0.0);
+                let force = n * mag;
+                out.force += force;
+                for &j in b.members {
+                    let j = j as usize;
+                    let d = p - prims.pos[j];
+                    let rj = prims.radius[j];
+                    if d.length_squared() < rj * rj {
+                        let fj = crate::kernel::field_and_gradient(d, rj, prims.strength[j]).0;
+                        out.reactions.push((j as u32, -force * (fj / b.field)));
+                    }
+                }
+                out.contacts.push(ContactPiece { with: Touching::Object(b.object), force, compression: cb });
+                if ctx.fusion {
+                    let rule = ctx.blend.rule(prims.material[i], prims.material[b.strongest as usize]);
+                    if rule.fusion_threshold().is_some_and(|th| cb > th) {
+                        out.fuse.push(b.strongest);
+                    }
+                }
+            });
+        }
+    }
+    out.edges.sort_unstable();
+    out.edges.dedup();
+    out.fuse.sort_unstable();
+    out.fuse.dedup();
+}

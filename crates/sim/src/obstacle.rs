@@ -1,0 +1,223 @@
+//! Rigid obstacles: the box walls and line segments (the funnel). They are static colliders
+//! that clamp seeds on their axes (a clamped seed is squashed, with `c = Iso - G(P) < 0`) and
+//! that primitive centres can never cross.
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// The paper's funnel in the top left of the box: two walls from the mouth down to a throat
+/// narrower than a blob, which a blob must squeeze through.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Funnel {
+    /// Height of the mouth (top of both walls).
+    pub mouth_y: f64,
+    /// x of the outer ends of the left and right walls at the mouth.
+    pub mouth: (f64, f64),
+    /// Height of the throat (bottom of both walls).
+    pub throat_y: f64,
+    /// x of the inner ends of the walls at the throat.
+    pub throat: (f64, f64),
+}
+
+impl Default for Funnel {
+    fn default() -> Self {
+        Funnel { mouth_y: 470.0, mouth: (10.0, 330.0), throat_y: 370.0, throat: (140.0, 200.0) }
+    }
+}
+
+/// An obstacle as a scene file lists it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ObstacleSpec {
+    /// The four walls of the scene's box.
+    Box,
+    /// The funnel (its fields default to the paper's layout).
+    Funnel(#[serde(default)] Funnel),
+    /// A two-sided wall between two points.
+    Segment((f64, f64), (f64, f64)),
+}
+
+/// A two-sided wall segment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    pub a: DVec2,
+    pub b: DVec2,
+}
+
+/// Where a ray from a primitive's centre meets an obstacle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the ray.
+    pub t: f64,
+    /// Unit normal of the obstacle at the hit, facing the ray's origin.
+    pub normal: DVec2,
+}
+
+/// The resolved static colliders of a world.
+#[derive(Clone, Debug, Default)]
+pub struct Obstacles {
+    /// Box walls `[0, w] x [0, h]`, when the scene has them.
+    pub walls: Option<DVec2>,
+    pub segments: Vec<Segment>,
+}
+
+impl Obstacles {
+    pub fn from_specs(specs: &[ObstacleSpec], size: DVec2) -> Obstacles {
+        let mut o = Obstacles::default();
+        for s in specs {
+            match *s {
+                ObstacleSpec::Box => o.walls = Some(size),
+                ObstacleSpec::Funnel(f) => {
+                    o.segments.push(Segment {
+                        a: DVec2::new(f.mouth.0, f.mouth_y),
+                        b: DVec2::new(f.throat.0, f.throat_y),
+                    });
+                    o.segments.push(Segment {
+                        a: DVec2::new(f.mouth.1, f.mouth_y),
+                        b: DVec2::new(f.throat.1, f.throat_y),
+                    });
+                }
+                ObstacleSpec::Segment(a, b) => {
+                    o.segments.push(Segment { a: DVec2::new(a.0, a.1), b: DVec2::new(b.0, b.1) })
+                }
+            }
+        }
+        o
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.walls.is_none() && self.segments.is_empty()
+    }
+
+    /// Indices of the segments within `reach` of `p` (the ones a primitive's seeds can meet),
+    /// and whether any box wall is that close; written into `out`.
+    pub fn near(&self, p: DVec2, reach: f64, out: &mut Vec<u16>) -> bool {
+        out.clear();
+        for (k, s) in self.segments.iter().enumerate() {
+            if point_segment_distance(p, s.a, s.b) < reach {
+                out.push(k as u16);
+            }
+        }
+        match self.walls {
+            Some(w) => p.x < reach || p.y < reach || w.x - p.x < reach || w.y - p.y < reach,
+            None => false,
+        }
+    }
+
+    /// First obstacle hit by the ray `origin + t u`, `0 <= t < t_max`, among the box walls (when
+    /// `walls`) and the listed segments.
+    pub fn ray(&self, origin: DVec2, u: DVec2, t_max: f64, walls: bool, segs: &[u16]) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut consider = |t: f64, normal: DVec2| {
+            if t < t_max && best.is_none_or(|b| t < b.t) {
+                best = Some(Hit { t: t.max(0.0), normal });
+            }
+        };
+        if walls {
+            if let Some(w) = self.walls {
+                if u.x > 0.0 {
+                    consider((w.x - origin.x) / u.x, DVec2::NEG_X);
+                } else if u.x < 0.0 {
+                    consider(-origin.x / u.x, DVec2::X);
+                }
+                if u.y > 0.0 {
+                    consider((w.y - origin.y) / u.y, DVec2::NEG_Y);
+                } else if u.y < 0.0 {
+                    consider(-origin.y / u.y, DVec2::Y);
+                }
+            }
+        }
+        for &k in segs {
+            let s = self.segments[k as usize];
+            if let Some((t, n)) = ray_segment(origin, u, s.a, s.b) {
+                consider(t, n);
+            }
+        }
+        best
+    }
+
+    /// Moves a centre travelling from `from` to `to` so that it crosses no obstacle: returns the
+    /// allowed end point and the normal of the obstacle it was stopped by, if any.
+    pub fn sweep(&self, from: DVec2, to: DVec2, margin: f64) -> (DVec2, Option<DVec2>) {
+        let mut end = to;
+        let mut hit_normal = None;
+        let d = to - from;
+        let len = d.length();
+        if len > 0.0 {
+            let u = d / len;
+            for s in &self.segments {
+                if let Some((t, n)) = ray_segment(from, u, s.a, s.b) {
+                    if t < len + margin {
+                        let stop = (t - margin).max(0.0);
+                        if stop < (end - from).length() {
+                            end = from + u * stop;
+                            hit_normal = Some(n);
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(w) = self.walls {
+            let c = end.clamp(DVec2::splat(margin), w - DVec2::splat(margin));
+            if c.x != end.x {
+                hit_normal = Some(if end.x < margin { DVec2::X } else { DVec2::NEG_X });
+            }
+            if c.y != end.y {
+                hit_normal = Some(if end.y < margin { DVec2::Y } else { DVec2::NEG_Y });
+            }
+            end = c;
+        }
+        (end, hit_normal)
+    }
+}
+
+/// Intersection of the ray `o + t u` (t >= 0) with the segment `a-b`: `(t, normal facing o)`.
+fn ray_segment(o: DVec2, u: DVec2, a: DVec2, b: DVec2) -> Option<(f64, DVec2)> {
+    let e = b - a;
+    let denom = u.perp_dot(e);
+    if denom.abs() < 1e-15 {
+        return None;
+    }
+    let ao = a - o;
+    let t = ao.perp_dot(e) / denom;
+    let s = ao.perp_dot(u) / denom;
+    if t < 0.0 || !(0.0..=1.0).contains(&s) {
+        return None;
+    }
+    let mut n = e.perp().normalize();
+    if n.dot(o - a) < 0.0 {
+        n = -n;
+    }
+    Some((t, n))
+}
+
+/// Euclidean distance from `p` to the segment `a-b`.
+pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let e = b - a;
+    let l2 = e.length_squared();
+    let s = if l2 > 0.0 { ((p - a).dot(e) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + e * s)).length()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_meets_floor_and_segment() {
+        let o = Obstacles::from_specs(&[ObstacleSpec::Box, ObstacleSpec::Segment((0.0, 100.0), (200.0, 100.0))], DVec2::splat(700.0));
+        let h = o.ray(DVec2::new(100.0, 30.0), DVec2::NEG_Y, 80.0, true, &[]).unwrap();
+        assert!((h.t - 30.0).abs() < 1e-12 && h.normal == DVec2::Y);
+        let h = o.ray(DVec2::new(100.0, 30.0), DVec2::Y, 80.0, false, &[0]).unwrap();
+        assert!((h.t - 70.0).abs() < 1e-12 && (h.normal - DVec2::NEG_Y).length() < 1e-12);
+        assert!(o.ray(DVec2::new(300.0, 30.0), DVec2::Y, 80.0, false, &[0]).is_none());
+    }
+
+    #[test]
+    fn sweep_stops_a_centre_at_a_wall() {
+        let o = Obstacles::from_specs(&[ObstacleSpec::Segment((0.0, 100.0), (200.0, 100.0))], DVec2::splat(700.0));
+        let (end, n) = o.sweep(DVec2::new(50.0, 150.0), DVec2::new(50.0, -500.0), 0.5);
+        assert!((end.y - 100.5).abs() < 1e-9, "{end}");
+        assert_eq!(n.unwrap(), DVec2::Y);
+    }
+}

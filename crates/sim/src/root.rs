@@ -1,0 +1,136 @@
+//! Safeguarded root finder for seed migration (paper, section 2.2 and fig. 2).
+//!
+//! A seed moves along its fixed axis from last step's position (frame coherence) to a root
+//! of `h(t) = G(x + t u) - Iso`, positive inside and negative outside. Newton steps are taken
+//! while they stay inside the bracket known so far; otherwise the search expands (doubling
+//! steps) until a sign change brackets the root, then bisects. The result never leaves
+//! `[0, t_hi]`, is never NaN, and is always a point where `h` was evaluated.
+
+/// Where the migration ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// `|h| <= tol`, or the bracket shrank below the length tolerance.
+    Root,
+    /// Still inside at `t_hi` (an obstacle or the radius of influence stops the seed).
+    AtHigh,
+    /// Outside even at `t = 0` (the seed is squeezed onto its primitive's centre).
+    AtZero,
+}
+
+/// Result of one migration: the final `t`, the sample taken there, the evaluation count.
+#[derive(Clone, Copy, Debug)]
+pub struct Migration<S> {
+    pub t: f64,
+    pub h: f64,
+    pub sample: S,
+    pub evals: u32,
+    pub ending: Ending,
+}
+
+/// Most evaluations of one migration; with bisection as the fallback this is never reached
+/// before the bracket is below the length tolerance (64 halvings of `t_hi`).
+pub const MAX_EVALS: u32 = 96;
+
+/// Migrates a seed from `t_prev` to a root in `[0, t_hi]`. `eval(t)` returns
+/// `(h, dh/dt, sample)`; `tol` bounds `|h|` at a root.
+pub fn migrate<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
+    let tol_t = 1e-12 * t_hi.max(1.0);
+    let mut t = if t_prev.is_finite() { t_prev.clamp(0.0, t_hi) } else { 0.5 * t_hi };
+    let (mut h, mut dh, mut s) = eval(t);
+    let mut evals = 1;
+    // Bracket ends: `inside` has h > 0, `outside` h < 0.
+    let mut inside: Option<f64> = None;
+    let mut outside: Option<f64> = None;
+    let mut step = 0.02 * t_hi;
+    loop {
+        if h.abs() <= tol {
+            return Migration { t, h, sample: s, evals, ending: Ending::Root };
+        }
+        if h > 0.0 {
+            if t >= t_hi {
+                return Migration { t, h, sample: s, evals, ending: Ending::AtHigh };
+            }
+            inside = Some(t);
+        } else {
+            if t <= 0.0 {
+                return Migration { t, h, sample: s, evals, ending: Ending::AtZero };
+            }
+            outside = Some(t);
+        }
+        if let (Some(a), Some(b)) = (inside, outside) {
+            if (b - a).abs() <= tol_t || evals >= MAX_EVALS {
+                return Migration { t, h, sample: s, evals, ending: Ending::Root };
+            }
+        } else if evals >= MAX_EVALS {
+            // Unreachable in practice: doubling steps reach an end of [0, t_hi] long before.
+            let ending = if h > 0.0 { Ending::AtHigh } else { Ending::AtZero };
+            return Migration { t, h, sample: s, evals, ending };
+        }
+        let newton = if dh < 0.0 && dh.is_finite() { t - h / dh } else { f64::NAN };
+        let next = match (inside, outside) {
+            (Some(a), Some(b)) => {
+                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                if newton > lo && newton < hi {
+                    newton
+                } else {
+                    0.5 * (a + b)
+                }
+            }
+            (Some(a), None) => {
+                let n = if newton > a { newton.min(a + 0.25 * t_hi) } else { f64::NAN };
+                let n = if n.is_finite() { n } else { a + step };
+                step *= 2.0;
+                n.min(t_hi)
+            }
+            (None, Some(b)) => {
+                let n = if newton < b { newton.max(b - 0.25 * t_hi) } else { f64::NAN };
+                let n = if n.is_finite() { n } else { b - step };
+                step *= 2.0;
+                n.max(0.0)
+            }
+            (None, None) => unreachable!("every evaluated point sets one end"),
+        };
+        t = next;
+        (h, dh, s) = eval(t);
+        evals += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle(t: f64) -> (f64, f64, ()) {
+        // h(t) = 40 - t, a linear root at 40
+        (0.01 * (40.0 - t), -0.01, ())
+    }
+
+    #[test]
+    fn newton_hits_a_linear_root_in_two_evaluations() {
+        let m = migrate(30.0, 80.0, 1e-12, circle);
+        assert_eq!(m.ending, Ending::Root);
+        assert!((m.t - 40.0).abs() < 1e-9);
+        assert_eq!(m.evals, 2);
+    }
+
+    #[test]
+    fn clamps_at_either_end() {
+        let m = migrate(10.0, 30.0, 1e-12, circle);
+        assert_eq!(m.ending, Ending::AtHigh);
+        assert_eq!(m.t, 30.0);
+        let m = migrate(10.0, 80.0, 1e-12, |t| (-1.0 - t, -1.0, ()));
+        assert_eq!(m.ending, Ending::AtZero);
+        assert_eq!(m.t, 0.0);
+    }
+
+    #[test]
+    fn survives_a_flat_or_wrong_signed_derivative() {
+        // derivative lies (always zero): bracketing and bisection still converge
+        let m = migrate(1.0, 80.0, 1e-12, |t| (0.01 * (40.0 - t), 0.0, ()));
+        assert_eq!(m.ending, Ending::Root);
+        assert!((m.t - 40.0).abs() < 1e-8, "{}", m.t);
+        assert!(m.evals <= MAX_EVALS);
+        let m = migrate(f64::NAN, 80.0, 1e-12, |t| (0.01 * (40.0 - t), 5.0, ()));
+        assert!((m.t - 40.0).abs() < 1e-8);
+    }
+}

@@ -1,0 +1,158 @@
+//! Scenes: what a world starts from, as RON files (assets/scenes) or built in code.
+//!
+//! A scene lists only what it needs; every omitted field takes the default documented on it,
+//! and the step does no work for a feature a scene does not use (no obstacles: no clamping;
+//! no pair that may fuse: no fusion checks; zero gravity: no gravity pass).
+
+use serde::{Deserialize, Serialize};
+
+use crate::material::{Material, PairRule};
+use crate::obstacle::ObstacleSpec;
+
+/// Most primitives a scene may hold (body primitives; bulges come on top of these).
+pub const MAX_PRIMITIVES: usize = 20_000;
+/// Seeds per primitive, allowed range.
+pub const SEEDS_RANGE: std::ops::RangeInclusive<u32> = 8..=720;
+/// Frame time step, allowed range in seconds.
+pub const DT_RANGE: std::ops::RangeInclusive<f64> = 1e-4..=0.1;
+/// Radius of influence, allowed range.
+pub const RADIUS_RANGE: std::ops::RangeInclusive<f64> = 2.0..=2000.0;
+/// Box side, allowed range.
+pub const SIZE_RANGE: std::ops::RangeInclusive<f64> = 50.0..=100_000.0;
+
+/// A whole scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name shown in the app and in reports (default: empty).
+    #[serde(default)]
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Size of the box `[0, w] x [0, h]` (default 700 x 700, the paper's). Primitive centres
+    /// must start inside it; a centre that leaves it has escaped.
+    #[serde(default = "default_size")]
+    pub size: (f64, f64),
+    /// Static colliders (default: none). `Box` puts walls on the box's four sides.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    /// Gravity in units/s^2 (default (0, -500): y is up).
+    #[serde(default = "default_gravity")]
+    pub gravity: (f64, f64),
+    /// Simulated time of one step (one frame), default 1/60 s.
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// Substeps per step; `None` (default) chooses them from the stability bound each step.
+    #[serde(default)]
+    pub substeps: Option<u32>,
+    /// Seeds per body primitive (default 60, allowed 8..=720).
+    #[serde(default = "default_seeds")]
+    pub seeds: u32,
+    /// Materials (default: one blendable "water").
+    #[serde(default)]
+    pub materials: Vec<Material>,
+    /// Blending rules for pairs of different materials (default: they never blend).
+    #[serde(default)]
+    pub rules: Vec<PairRule>,
+    #[serde(default)]
+    pub contact: ContactParams,
+    #[serde(default)]
+    pub solver: SolverParams,
+    pub primitives: Vec<PrimitiveSpec>,
+}
+
+/// One body primitive as a scene lists it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrimitiveSpec {
+    /// Centre.
+    pub pos: (f64, f64),
+    /// Initial velocity (default at rest).
+    #[serde(default)]
+    pub vel: (f64, f64),
+    /// Radius of influence `R` (default 80: a lone blob's surface at radius 40).
+    #[serde(default = "default_radius")]
+    pub radius: f64,
+    /// Material name (default: the scene's first material).
+    #[serde(default)]
+    pub material: Option<String>,
+}
+
+/// Contact through the contraction field (paper eqs. [4]-[6]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactParams {
+    /// `k_c` in the reaction `R = k_c (-c) (1 - damping v_n) N w` of each squashed seed.
+    pub stiffness: f64,
+    /// Hunt-Crossley damping `lambda` (s/unit): the reaction grows while surfaces approach and
+    /// falls while they separate, never pulling.
+    pub damping: f64,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        ContactParams { stiffness: 2000.0, damping: 0.004 }
+    }
+}
+
+/// Numerical parameters of the step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverParams {
+    /// Root-finder tolerance on `|G - Iso|`.
+    pub tolerance: f64,
+    /// Largest `omega h` a substep may take (symplectic Euler is stable below 2).
+    pub omega_h: f64,
+    /// Largest distance a centre may travel in one substep, as a fraction of its visible radius.
+    pub cfl: f64,
+    /// Most substeps in one step.
+    pub max_substeps: u32,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64 }
+    }
+}
+
+fn default_size() -> (f64, f64) {
+    (700.0, 700.0)
+}
+fn default_gravity() -> (f64, f64) {
+    (0.0, -500.0)
+}
+fn default_dt() -> f64 {
+    1.0 / 60.0
+}
+fn default_seeds() -> u32 {
+    60
+}
+fn default_radius() -> f64 {
+    80.0
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            name: String::new(),
+            description: String::new(),
+            size: default_size(),
+            obstacles: Vec::new(),
+            gravity: default_gravity(),
+            dt: default_dt(),
+            substeps: None,
+            seeds: default_seeds(),
+            materials: Vec::new(),
+            rules: Vec::new(),
+            contact: ContactParams::default(),
+            solver: SolverParams::default(),
+            primitives: Vec::new(),
+        }
+    }
+}
+
+impl PrimitiveSpec {
+    pub fn at(x: f64, y: f64) -> PrimitiveSpec {
+        PrimitiveSpec { pos: (x, y), vel: (0.0, 0.0), radius: default_radius(), material: None }
+    }
+}

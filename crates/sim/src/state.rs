@@ -1,0 +1,123 @@
+//! The simulation state, laid out as structures of arrays (one array per quantity).
+
+use glam::DVec2;
+
+/// Marker for "no primitive" in `u32` index fields.
+pub const NONE: u32 = u32::MAX;
+
+/// All primitives: body primitives first (they carry seeds), bulges after them.
+#[derive(Clone, Debug, Default)]
+pub struct Primitives {
+    /// Stable identity, kept across removals and saves.
+    pub id: Vec<u32>,
+    pub pos: Vec<DVec2>,
+    pub vel: Vec<DVec2>,
+    pub mass: Vec<f64>,
+    /// Radius of influence `R` (the field reaches zero there).
+    pub radius: Vec<f64>,
+    /// Strength `s`: `F_i(P) = s f(|P - x_i|^2 / R^2)`.
+    pub strength: Vec<f64>,
+    /// Material index.
+    pub material: Vec<u16>,
+    /// Object (influence-graph component) id.
+    pub object: Vec<u32>,
+    /// For a bulge, the index of its parent body primitive; `NONE` for body primitives.
+    pub bulge_of: Vec<u32>,
+}
+
+impl Primitives {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    pub fn push(&mut self, p: Primitive) {
+        self.id.push(p.id);
+        self.pos.push(p.pos);
+        self.vel.push(p.vel);
+        self.mass.push(p.mass);
+        self.radius.push(p.radius);
+        self.strength.push(p.strength);
+        self.material.push(p.material);
+        self.object.push(p.object);
+        self.bulge_of.push(p.bulge_of);
+    }
+
+    pub fn get(&self, i: usize) -> Primitive {
+        Primitive {
+            id: self.id[i],
+            pos: self.pos[i],
+            vel: self.vel[i],
+            mass: self.mass[i],
+            radius: self.radius[i],
+            strength: self.strength[i],
+            material: self.material[i],
+            object: self.object[i],
+            bulge_of: self.bulge_of[i],
+        }
+    }
+}
+
+/// One primitive, by value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Primitive {
+    pub id: u32,
+    pub pos: DVec2,
+    pub vel: DVec2,
+    pub mass: f64,
+    pub radius: f64,
+    pub strength: f64,
+    pub material: u16,
+    pub object: u32,
+    pub bulge_of: u32,
+}
+
+/// Seed flags.
+pub mod flags {
+    /// Drawn: no other primitive of the same object dominates the field here (eq. [3]).
+    pub const VALID: u8 = 1;
+    /// Under a contraction field or clamped by an obstacle (`c < 0`).
+    pub const SQUASHED: u8 = 2;
+    /// Stopped by an obstacle on its axis.
+    pub const CLAMPED: u8 = 4;
+    /// Squeezed onto its primitive's centre (`t = 0`).
+    pub const COLLAPSED: u8 = 8;
+    /// Still inside at the radius of influence (inside a blended object).
+    pub const AT_MAX: u8 = 16;
+}
+
+/// One seed: the distance `t` from its primitive's centre along its fixed axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Seed {
+    pub t: f64,
+    /// Contraction value `c <= 0` at the seed: the sum over contracting objects of
+    /// `Iso - F_B(P)` (eq. [4]) plus, where an obstacle clamps it, `Iso - G(P)`.
+    pub c: f64,
+    pub flags: u8,
+    /// Field evaluations the last migration used.
+    pub evals: u8,
+    /// For an invalid seed, the primitive that dominates it (an influence-graph edge).
+    pub dominated_by: u32,
+}
+
+impl Seed {
+    pub fn valid(&self) -> bool {
+        self.flags & flags::VALID != 0
+    }
+    pub fn squashed(&self) -> bool {
+        self.flags & flags::SQUASHED != 0
+    }
+}
+
+/// The fixed seed axes `u_k = (cos 2 pi k / N, sin 2 pi k / N)` (paper, section 2.2).
+pub fn axes(n: usize) -> Vec<DVec2> {
+    (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            DVec2::new(a.cos(), a.sin())
+        })
+        .collect()
+}

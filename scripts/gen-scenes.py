@@ -6,8 +6,8 @@ low: blendable water, spread through the box; medium: blendable, start above the
 top band, overlapping), colliding constantly. Run from the repository root."""
 import math, os
 
-MOUTH_Y, THROAT_Y = 470.0, 370.0
-SEGS = [((10.0, MOUTH_Y), (140.0, THROAT_Y)), ((330.0, MOUTH_Y), (200.0, THROAT_Y))]
+MOUTH_Y, THROAT_Y = 480.0, 360.0
+SEGS = [((60.0, MOUTH_Y), (132.0, THROAT_Y)), ((280.0, MOUTH_Y), (208.0, THROAT_Y))]
 
 def seg_dist(p, a, b):
     ex, ey = b[0] - a[0], b[1] - a[1]
@@ -55,16 +55,16 @@ def write(name, desc, prims, blend):
 for n in (4, 18, 36):
     write(f"funnel-{n}-low", f"{n} blendable blobs spread through the box", spread(n), "Always")
     if n == 36:
-        above = lattice(18, 45.0, 295.0, 520.0, 655.0, 6)
+        above = lattice(18, 70.0, 270.0, 520.0, 655.0, 6)
         below = spread(18, lo_y=50.0, hi_y=320.0)
         prims = above + below
         desc = "36 blendable blobs, 18 above the funnel and 18 below"
     else:
-        prims = lattice(n, 45.0, 295.0, 520.0, 655.0, 4 if n == 4 else 6)
+        prims = lattice(n, 70.0, 270.0, 520.0, 655.0, 4 if n == 4 else 6)
         desc = f"{n} blendable blobs starting above the funnel"
     write(f"funnel-{n}-medium", desc, prims, "Always")
     if n == 4:
-        prims = lattice(4, 45.0, 295.0, 560.0, 560.0, 4)
+        prims = lattice(4, 70.0, 270.0, 560.0, 560.0, 4)
     elif n == 18:
         prims = lattice(18, 45.0, 655.0, 520.0, 655.0, 9)
     else:

@@ -44,7 +44,7 @@ pub struct Cohesion {
 
 impl Default for Cohesion {
     fn default() -> Self {
-        Cohesion { stiffness: 300.0, max_force: 2500.0, rest: 0.75, cutoff: 1.3, damping: 4.0 }
+        Cohesion { stiffness: 150.0, max_force: 700.0, rest: 0.75, cutoff: 1.3, damping: 3.0 }
     }
 }
 

@@ -22,7 +22,7 @@ pub struct Funnel {
 
 impl Default for Funnel {
     fn default() -> Self {
-        Funnel { mouth_y: 470.0, mouth: (10.0, 330.0), throat_y: 370.0, throat: (140.0, 200.0) }
+        Funnel { mouth_y: 480.0, mouth: (60.0, 280.0), throat_y: 360.0, throat: (132.0, 208.0) }
     }
 }
 

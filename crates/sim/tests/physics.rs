@@ -1,0 +1,200 @@
+//! Tests that pin the physics of the core model, each on numbers that could fail.
+
+mod common;
+
+use common::*;
+use glam::DVec2;
+use isoblob_sim::kernel::{field_and_gradient, wyvill, ISO};
+use isoblob_sim::material::Blend;
+use isoblob_sim::obstacle::ObstacleSpec;
+use isoblob_sim::{flags, Touching};
+
+#[test]
+fn lone_primitive_seeds_lie_on_the_iso_contour_at_radius_40() {
+    let mut w = world(&free_scene(vec![material("water", Blend::Always)], vec![blob(350.0, 350.0, 0.0, 0.0, "water")]));
+    w.step();
+    let f = w.frame();
+    assert_eq!(f.seeds_per_primitive, 60);
+    for k in 0..60 {
+        let s = f.seeds_of(0)[k];
+        let p = f.seed_position(0, k);
+        let r = (p - DVec2::splat(350.0)).length();
+        let g = wyvill(r * r / (80.0 * 80.0));
+        assert!((g - ISO).abs() < 1e-9, "seed {k}: G - iso = {}", g - ISO);
+        assert!((s.t - 40.0).abs() < 1e-6, "seed {k}: t = {}", s.t);
+        assert!(s.valid() && !s.squashed());
+    }
+    // the seed estimate of a lone circle's area is exact
+    let area = f.objects[0].area;
+    assert!((area / (std::f64::consts::PI * 1600.0) - 1.0).abs() < 1e-9, "area {area}");
+}
+
+#[test]
+fn blended_pair_invalidates_exactly_where_the_other_field_dominates() {
+    // two primitives 60 apart (their cohesion rest distance): one object
+    let s = free_scene(vec![material("water", Blend::Always)], vec![blob(320.0, 350.0, 0.0, 0.0, "water"), blob(380.0, 350.0, 0.0, 0.0, "water")]);
+    let mut w = world(&s);
+    w.step();
+    let f = w.frame();
+    assert_eq!(f.objects.len(), 1, "the pair blends into one object");
+    let (mut valid, mut invalid) = (0, 0);
+    for i in 0..2 {
+        let j = 1 - i;
+        for k in 0..60 {
+            let p = f.seed_position(i, k);
+            let fi = field_and_gradient(p - f.primitives.pos[i], 80.0, 1.0).0;
+            let fj = field_and_gradient(p - f.primitives.pos[j], 80.0, 1.0).0;
+            let seed = f.seeds_of(i)[k];
+            assert_eq!(seed.valid(), fi >= fj, "primitive {i} seed {k}: F_i {fi}, F_j {fj}");
+            // equal primitives: the territories meet on the bisector x = mid
+            let mid = 0.5 * (f.primitives.pos[0].x + f.primitives.pos[1].x);
+            let beyond = if i == 0 { p.x > mid } else { p.x < mid };
+            if (p.x - mid).abs() > 1e-9 {
+                assert_eq!(seed.valid(), !beyond, "primitive {i} seed {k} at x {}", p.x);
+            }
+            if seed.valid() {
+                valid += 1;
+            } else {
+                invalid += 1;
+                assert_eq!(seed.dominated_by, j as u32);
+            }
+            // every seed is on the blended iso-contour, or at the radius of influence
+            if seed.flags & flags::AT_MAX == 0 {
+                assert!((fi + fj - ISO).abs() < 1e-9);
+            }
+        }
+    }
+    assert!(valid > 60 && invalid > 10, "valid {valid}, invalid {invalid}");
+}
+
+#[test]
+fn two_drops_fuse_on_contact_and_a_torn_object_splits() {
+    let water = || vec![material("water", Blend::Always)];
+    let mut w = world(&free_scene(water(), vec![blob(250.0, 350.0, 150.0, 0.0, "water"), blob(450.0, 350.0, -150.0, 0.0, "water")]));
+    assert_eq!(w.frame().objects.len(), 2);
+    let mut fused_at = None;
+    for step in 0..120 {
+        w.step();
+        if fused_at.is_none() && w.frame().objects.len() == 1 {
+            fused_at = Some(step);
+        }
+    }
+    let fused_at = fused_at.expect("the drops fuse");
+    // they meet after about (200 - 80) / 300 s = 24 steps
+    assert!((15..40).contains(&fused_at), "fused at step {fused_at}");
+    assert_eq!(w.frame().objects.len(), 1);
+
+    // one blended object, its two halves thrown apart faster than cohesion can hold
+    let mut w = world(&free_scene(water(), vec![blob(320.0, 350.0, -900.0, 0.0, "water"), blob(380.0, 350.0, 900.0, 0.0, "water")]));
+    assert_eq!(w.frame().objects.len(), 1);
+    for _ in 0..60 {
+        w.step();
+    }
+    assert_eq!(w.frame().objects.len(), 2, "the torn object split");
+    let d = w.frame().primitives.pos[1].x - w.frame().primitives.pos[0].x;
+    assert!(d > 160.0, "the pieces fly apart, {d}");
+}
+
+#[test]
+fn oil_and_water_stay_two_objects_after_a_long_contact() {
+    let mut s = boxed(free_scene(
+        vec![material("water", Blend::Always), material("oil", Blend::Always)],
+        vec![blob(350.0, 40.0, 0.0, 0.0, "water"), blob(352.0, 125.0, 0.0, 0.0, "oil")],
+    ));
+    s.rules.clear(); // different materials with no rule never blend
+    // a narrow well keeps the oil stacked on the water
+    s.obstacles.push(ObstacleSpec::Segment((306.0, 0.0), (306.0, 300.0)));
+    s.obstacles.push(ObstacleSpec::Segment((394.0, 0.0), (394.0, 300.0)));
+    let mut w = world(&s);
+    let mut contact_steps = 0;
+    for _ in 0..3000 {
+        w.step();
+        let f = w.frame();
+        assert_eq!(f.objects.len(), 2);
+        if f.contacts.iter().any(|c| matches!(c.with, Touching::Object(_))) {
+            contact_steps += 1;
+        }
+    }
+    let f = w.frame();
+    assert!(contact_steps > 2900, "in contact for {contact_steps} of 3000 steps");
+    assert!(f.primitives.pos[1].y > f.primitives.pos[0].y + 40.0, "oil rests on water");
+    assert_ne!(f.primitives.object[0], f.primitives.object[1]);
+}
+
+#[test]
+fn clay_fuses_only_when_pressed_past_its_threshold() {
+    let clay = || vec![material("clay", Blend::UnderPressure(0.12))];
+    // resting side by side, pressed by gravity only: contact, no fusion
+    let mut w = world(&boxed(free_scene(clay(), vec![blob(310.0, 40.0, 0.0, 0.0, "clay"), blob(389.0, 40.0, 0.0, 0.0, "clay")])));
+    let mut max_c: f64 = 0.0;
+    for _ in 0..600 {
+        w.step();
+        for c in w.frame().contacts {
+            if matches!(c.with, Touching::Object(_)) {
+                max_c = max_c.max(c.max_compression);
+            }
+        }
+        assert_eq!(w.frame().objects.len(), 2);
+    }
+    assert!(max_c > 0.0 && max_c < 0.12, "light contact: compression {max_c}");
+
+    // thrown together hard: the compression passes 0.12 and they fuse
+    let mut w = world(&free_scene(clay(), vec![blob(250.0, 350.0, 700.0, 0.0, "clay"), blob(450.0, 350.0, -700.0, 0.0, "clay")]));
+    let mut fused = false;
+    let mut max_before: f64 = 0.0;
+    for _ in 0..60 {
+        w.step();
+        let f = w.frame();
+        if f.objects.len() == 1 {
+            fused = true;
+            break;
+        }
+        for c in f.contacts {
+            max_before = max_before.max(c.max_compression);
+        }
+    }
+    assert!(fused, "pressed clay fuses");
+    assert!(max_before <= 0.12 + 1e-12, "no fusion is recorded below the threshold ({max_before})");
+}
+
+#[test]
+fn momentum_is_conserved_in_an_isolated_two_object_collision() {
+    let mut s = free_scene(
+        vec![material("a", Blend::Never), material("b", Blend::Never)],
+        vec![blob(200.0, 350.0, 400.0, 30.0, "a"), blob(420.0, 370.0, -50.0, 0.0, "b"), blob(480.0, 375.0, -50.0, 0.0, "b")],
+    );
+    s.materials[1].blend_self = Blend::Always;
+    let mut w = world(&s);
+    let p0 = w.momentum();
+    let mut touched = 0;
+    for _ in 0..300 {
+        w.step();
+        if !w.frame().contacts.is_empty() {
+            touched += 1;
+        }
+    }
+    let p = w.momentum();
+    assert!(touched > 5, "the objects collided ({touched} steps in contact)");
+    let v0 = w.frame().primitives.vel[0];
+    assert!(v0.x < 300.0, "the collision changed the first object's velocity: {v0}");
+    let rel = (p - p0).length() / p0.length();
+    assert!(rel < 1e-9, "momentum drift {rel:e} ({p0} -> {p})");
+}
+
+#[test]
+fn a_blob_dropped_on_the_floor_comes_to_rest_without_jitter_growth() {
+    let mut w = embedded_world("drop-blob");
+    let mut ke = Vec::new();
+    for _ in 0..1500 {
+        ke.push(w.step().kinetic_energy);
+    }
+    let peak = ke.iter().copied().fold(0.0, f64::max);
+    let late = |a: usize, b: usize| ke[a..b].iter().copied().fold(0.0, f64::max);
+    assert!(peak > 1e4, "it fell: peak kinetic energy {peak}");
+    assert!(late(600, 700) < 1e-6 * peak, "at rest by 10 s: {} vs peak {peak}", late(600, 700));
+    assert!(late(1400, 1500) <= late(600, 700).max(1e-12 * peak), "no jitter growth: {} then {}", late(600, 700), late(1400, 1500));
+    let f = w.frame();
+    let y = f.primitives.pos[0].y;
+    assert!(y > 30.0 && y < 40.0, "rests on the floor, slightly squashed: centre at {y}");
+    assert!(f.contacts.iter().any(|c| c.with == Touching::Obstacle));
+}

@@ -1,0 +1,89 @@
+//! Every embedded scene runs long, stays finite and keeps every primitive in the box; the step
+//! does no work for features a scene does not use; results do not depend on the thread count.
+
+mod common;
+
+use common::*;
+use isoblob_sim::material::Blend;
+use isoblob_sim::{World, WorldOptions};
+
+#[test]
+fn every_embedded_scene_runs_2000_steps_finite_with_nothing_escaped() {
+    for name in isoblob_sim::embedded::names() {
+        let mut w = embedded_world(name);
+        for _ in 0..2000 {
+            w.step();
+        }
+        assert!(w.is_finite(), "{name}: a non-finite value");
+        assert_eq!(w.escaped(), 0, "{name}: a primitive escaped the box");
+        let f = w.frame();
+        for i in 0..f.bodies {
+            for s in f.seeds_of(i) {
+                assert!(s.t >= 0.0 && s.t <= f.primitives.radius[i], "{name}: seed outside [0, t_max]");
+            }
+        }
+    }
+}
+
+#[test]
+fn root_finding_averages_at_most_four_evaluations_per_seed_in_funnel_36_medium() {
+    let mut w = embedded_world("funnel-36-medium");
+    let (mut evals, mut migrations) = (0u64, 0u64);
+    for _ in 0..600 {
+        let m = w.step();
+        evals += m.field_evals;
+        migrations += m.seed_migrations;
+    }
+    let mean = evals as f64 / migrations as f64;
+    println!("funnel-36-medium: {mean:.3} field evaluations per seed migration");
+    assert!(mean <= 4.0, "{mean}");
+    assert!(mean >= 1.0);
+}
+
+#[test]
+fn a_scene_runs_only_the_machinery_it_needs() {
+    // one blob in free space: no obstacles, no cohesion partner, nothing to fuse with
+    let mut w = world(&free_scene(vec![material("a", Blend::Never)], vec![blob(350.0, 350.0, 10.0, 0.0, "a")]));
+    for _ in 0..10 {
+        let m = w.step();
+        assert_eq!(m.phase_ms.cohesion, 0.0, "no cohesion pass for a lone primitive");
+        assert_eq!(m.contacts, 0);
+        assert_eq!(m.squashed_seeds, 0);
+        // a lone blob at 10 units/s with the default contact stiffness: the stiffness bound alone
+        assert!(m.substeps <= 3, "substeps {}", m.substeps);
+    }
+    // a blended pair does run cohesion
+    let mut w = world(&free_scene(vec![material("a", Blend::Always)], vec![blob(330.0, 350.0, 0.0, 0.0, "a"), blob(390.0, 350.0, 0.0, 0.0, "a")]));
+    assert!(w.step().phase_ms.cohesion > 0.0);
+}
+
+#[test]
+fn the_same_scene_gives_the_same_bits_on_one_and_two_threads() {
+    let s = isoblob_sim::embedded::embedded("funnel-36-high").unwrap().unwrap();
+    let mut hashes = Vec::new();
+    for threads in [1, 2, 1] {
+        let mut w = World::new(&s, WorldOptions { threads, seeds: None }).unwrap();
+        for _ in 0..200 {
+            w.step();
+        }
+        hashes.push(w.state_hash());
+    }
+    assert_eq!(hashes[0], hashes[1]);
+    assert_eq!(hashes[0], hashes[2]);
+}
+
+#[test]
+fn seeds_per_primitive_is_configurable_and_checked() {
+    let s = isoblob_sim::embedded::embedded("drop-blob").unwrap().unwrap();
+    for n in [8, 720] {
+        let mut w = World::new(&s, WorldOptions { threads: 1, seeds: Some(n) }).unwrap();
+        w.step();
+        assert_eq!(w.frame().seeds_per_primitive, n as usize);
+        let a = w.frame().objects[0].area;
+        assert!((a / (std::f64::consts::PI * 1600.0) - 1.0).abs() < 0.02, "{n} seeds: area {a}");
+    }
+    for n in [0, 7, 721] {
+        let e = World::new(&s, WorldOptions { threads: 1, seeds: Some(n) }).err().expect("rejected");
+        assert!(e.to_string().contains("seeds") && e.to_string().contains("8..=720"), "{e}");
+    }
+}

@@ -1,6 +1,7 @@
 //! `isoblob`: the desktop app and its headless subcommands.
 
 mod run;
+mod shot;
 
 use std::process::ExitCode;
 
@@ -17,6 +18,8 @@ struct Cli {
 enum Command {
     /// Run a scene headless and report figures.
     Run(run::RunArgs),
+    /// Render a scene headless into a PNG with the app's renderer.
+    Shot(shot::ShotArgs),
     /// List the embedded scenes.
     Scenes,
 }
@@ -32,6 +35,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Some(Command::Run(args)) => run::run(&args),
+        Some(Command::Shot(args)) => shot::shot(&args),
         Some(Command::Scenes) => {
             for n in isoblob_sim::embedded::names() {
                 println!("{n}");

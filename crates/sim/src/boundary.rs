@@ -49,10 +49,26 @@ impl Boundaries {
     pub fn rebuild(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], members: &[(u32, Vec<u32>)]) {
         self.points.clear();
         self.loops.clear();
-        let dtheta = std::f64::consts::TAU / n as f64;
         for (object, list) in members {
+            self.add_object(prims, seeds, n, axes, *object, list);
+        }
+    }
+
+    /// The seed estimate of one object's area (its loops' signed areas summed); the loops are
+    /// built in this scratch structure and cleared first.
+    pub fn object_area(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], list: &[u32]) -> f64 {
+        self.points.clear();
+        self.loops.clear();
+        self.add_object(prims, seeds, n, axes, 0, list);
+        self.loops.iter().map(|l| l.area).sum()
+    }
+
+    /// Appends the loops of one object made of the body primitives `list`.
+    fn add_object(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], object: u32, list: &[u32]) {
+        let dtheta = std::f64::consts::TAU / n as f64;
+        {
             self.runs.clear();
-            for &i in list {
+            for &i in list.iter() {
                 let s = &seeds[i as usize * n..(i as usize + 1) * n];
                 let nvalid = s.iter().filter(|x| x.valid()).count();
                 if nvalid == n {
@@ -143,7 +159,7 @@ impl Boundaries {
                     }
                 }
                 let len = self.points.len() as u32 - start;
-                self.loops.push(BoundaryLoop { object: *object, start, len, area });
+                self.loops.push(BoundaryLoop { object, start, len, area });
             }
         }
     }

@@ -21,6 +21,8 @@ pub struct ObjectInfo {
     pub bulges: u32,
     /// Area from the seeds (the boundary loops' area, see `boundary`).
     pub area: f64,
+    /// Rest area: the sum of its primitives' area shares (conserved by fusion and splitting).
+    pub rest_area: f64,
     pub mass: f64,
     /// Centre of mass and its velocity.
     pub centre: DVec2,
@@ -50,6 +52,8 @@ pub struct PhaseTimes {
     pub influence: f64,
     pub integrate: f64,
     pub boundary: f64,
+    /// Sites, bulge placement and the controller (the seed passes count under `migrate`).
+    pub volume: f64,
 }
 
 /// Figures of the last step.
@@ -71,6 +75,10 @@ pub struct StepMetrics {
     pub fusions: u32,
     pub splits: u32,
     pub kinetic_energy: f64,
+    /// Bulge primitives at the end of the step.
+    pub bulges: usize,
+    /// Largest `|area / rest area - 1|` over the objects, from the seed estimate.
+    pub area_error_max: f64,
 }
 
 /// Everything a step produced, borrowed from the world.

@@ -3,9 +3,11 @@
 //! influence graph built from seed invalidation). No GPU or window dependency: a scene goes in,
 //! `World::step()` advances it, and `World::frame()` gives a read-only view of the result.
 
+pub mod area;
 pub mod boundary;
 pub mod cohesion;
 pub mod embedded;
+pub mod experiment;
 pub mod export;
 pub mod field;
 pub mod frame;
@@ -20,6 +22,7 @@ pub mod root;
 pub mod scene;
 pub mod scene_file;
 pub mod state;
+pub mod volume;
 pub mod world;
 
 pub use frame::{Contact, Frame, ObjectInfo, PhaseTimes, StepMetrics};

@@ -63,8 +63,16 @@ pub struct Ctx<'a> {
     pub fusion: bool,
 }
 
+/// Which pass a migration is: the bulge-free first pass starts from and writes `t0` (and
+/// remembers `t_eq` where the seed is not squashed); a pass with bulges starts from `t`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    BulgeFree,
+    WithBulges,
+}
+
 /// Migrates the seeds of body primitive `i` and computes its contact output.
-pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut) {
+pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, pass: Pass) {
     let prims = ctx.prims;
     out.force = DVec2::ZERO;
     out.reactions.clear();
@@ -87,7 +95,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         let u = ctx.axes[k];
         let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
         let t_hi = hit.map_or(r, |h| h.t);
-        let m = migrate(seed.t, t_hi, ctx.tolerance, |t| seed_sample(prims, nbrs, i, x + u * t, u));
+        let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
+        let m = migrate(start, t_hi, ctx.tolerance, |t| seed_sample(prims, nbrs, i, x + u * t, u));
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
         let s = m.sample;
@@ -111,7 +120,11 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             Ending::AtZero => f |= flags::COLLAPSED,
             Ending::Root => {}
         }
-        *seed = Seed { t: m.t, c, flags: f, evals: m.evals.min(255) as u8, dominated_by: if valid { NONE } else { s.dominant_j } };
+        let (t0, t_eq) = match pass {
+            Pass::BulgeFree => (m.t, if c < 0.0 { seed.t_eq } else { m.t }),
+            Pass::WithBulges => (seed.t0, seed.t_eq),
+        };
+        *seed = Seed { t: m.t, t0, t_eq, c, flags: f, evals: m.evals.min(255) as u8, dominated_by: if valid { NONE } else { s.dominant_j } };
         if !valid || c >= 0.0 {
             continue;
         }

@@ -58,6 +58,8 @@ pub struct Scene {
     pub contact: ContactParams,
     #[serde(default)]
     pub solver: SolverParams,
+    #[serde(default)]
+    pub volume: VolumeParams,
     pub primitives: Vec<PrimitiveSpec>,
 }
 
@@ -115,6 +117,71 @@ impl Default for SolverParams {
     }
 }
 
+/// How lost area is put back (paper, sections 3.1-3.4).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum VolumeMode {
+    /// No bulges: squashed objects lose area as the geometry says.
+    #[default]
+    Off,
+    /// The paper's bulges, strength `alpha f(x) + d^beta` (eq. [8]).
+    Paper,
+    /// Bulge strengths set by feedback so each object's area tracks its rest area.
+    Controlled,
+}
+
+impl VolumeMode {
+    pub const ALL: [VolumeMode; 3] = [VolumeMode::Off, VolumeMode::Paper, VolumeMode::Controlled];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            VolumeMode::Off => "off",
+            VolumeMode::Paper => "paper",
+            VolumeMode::Controlled => "controlled",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<VolumeMode> {
+        VolumeMode::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
+/// Volume (area) preservation by bulge primitives.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VolumeParams {
+    /// Mode at load (default `Off`); it can be switched at any step.
+    pub mode: VolumeMode,
+    /// `alpha` of eq. [8]: the strength a bulge needs to reach the surface at all.
+    pub alpha: f64,
+    /// `beta` of eq. [8]: the power of the loss metric `d`.
+    pub beta: f64,
+    /// Bulges sit on the seed axis at this fraction of the seed's distance (inside the surface).
+    pub placement: f64,
+    /// Bulge radius of influence as a fraction of its parent's.
+    pub reach: f64,
+    /// Seconds over which a mode switch fades bulges in or out.
+    pub fade_time: f64,
+    /// Most bulges one object may carry (the largest losses win).
+    pub max_bulges_per_object: u32,
+    /// `controlled`: relative area error below which no correction pass is run.
+    pub tolerance: f64,
+}
+
+impl Default for VolumeParams {
+    fn default() -> Self {
+        VolumeParams {
+            mode: VolumeMode::Off,
+            alpha: 0.02,
+            beta: 1.0,
+            placement: 0.7,
+            reach: 0.75,
+            fade_time: 0.4,
+            max_bulges_per_object: 32,
+            tolerance: 0.002,
+        }
+    }
+}
+
 fn default_size() -> (f64, f64) {
     (700.0, 700.0)
 }
@@ -146,6 +213,7 @@ impl Default for Scene {
             rules: Vec::new(),
             contact: ContactParams::default(),
             solver: SolverParams::default(),
+            volume: VolumeParams::default(),
             primitives: Vec::new(),
         }
     }

@@ -92,6 +92,22 @@ pub fn validate(scene: &Scene, origin: &str) -> Result<(), SceneError> {
     if !(1..=1024).contains(&s.max_substeps) {
         return bad("solver.max_substeps".into(), format!("{} must be in 1..=1024", s.max_substeps));
     }
+    let v = scene.volume;
+    for (name, x, lo, hi) in [
+        ("alpha", v.alpha, 0.0, 10.0),
+        ("beta", v.beta, 0.1, 4.0),
+        ("placement", v.placement, 0.1, 0.95),
+        ("reach", v.reach, 0.1, 2.0),
+        ("fade_time", v.fade_time, 0.0, 10.0),
+        ("tolerance", v.tolerance, 1e-5, 0.5),
+    ] {
+        if !(x.is_finite() && x >= lo && x <= hi) {
+            return bad(format!("volume.{name}"), format!("{x} must be a finite number in [{lo}, {hi}]"));
+        }
+    }
+    if !(1..=1024).contains(&v.max_bulges_per_object) {
+        return bad("volume.max_bulges_per_object".into(), format!("{} must be in 1..=1024", v.max_bulges_per_object));
+    }
     for (k, o) in scene.obstacles.iter().enumerate() {
         let pts: Vec<(f64, f64)> = match o {
             ObstacleSpec::Box => vec![],

@@ -46,6 +46,19 @@ impl Primitives {
         self.bulge_of.push(p.bulge_of);
     }
 
+    /// Drops every primitive from index `n` on (the bulges, when `n` is the body count).
+    pub fn truncate(&mut self, n: usize) {
+        self.id.truncate(n);
+        self.pos.truncate(n);
+        self.vel.truncate(n);
+        self.mass.truncate(n);
+        self.radius.truncate(n);
+        self.strength.truncate(n);
+        self.material.truncate(n);
+        self.object.truncate(n);
+        self.bulge_of.truncate(n);
+    }
+
     pub fn get(&self, i: usize) -> Primitive {
         Primitive {
             id: self.id[i],
@@ -92,7 +105,13 @@ pub mod flags {
 /// One seed: the distance `t` from its primitive's centre along its fixed axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Seed {
+    /// Distance along the axis after the last pass (what is drawn).
     pub t: f64,
+    /// Distance found by the first pass of the last bulge update, without bulges.
+    pub t0: f64,
+    /// Equilibrium distance: `t0` of the last first pass in which the seed was not squashed
+    /// (paper, section 3.1).
+    pub t_eq: f64,
     /// Contraction value `c <= 0` at the seed: the sum over contracting objects of
     /// `Iso - F_B(P)` (eq. [4]) plus, where an obstacle clamps it, `Iso - G(P)`.
     pub c: f64,

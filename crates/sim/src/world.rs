@@ -9,6 +9,18 @@
 //! 4. adds gravity and cohesion, and integrates with symplectic Euler, sweeping each centre
 //!    against the obstacles so that none can tunnel.
 //!
+//! Volume preservation (see `volume`): the last substep of each step is a bulge update. Its
+//! first pass migrates every seed without bulges (remembering equilibrium distances and finding
+//! the sites), bulges are placed, the seeds they reach are migrated again, and in `controlled`
+//! mode one more pass corrects each object's gain when its area is off by more than
+//! `volume.tolerance`. Other substeps migrate once, with the bulges of the last update (they
+//! ride with their parents).
+//!
+//! Rest area: each body primitive carries a share of area, like its mass: a lone primitive's is
+//! its disc's area, the primitives of an object blended at load share its measured area by
+//! mass. An object's rest area is the sum of its primitives' shares, so it is conserved when
+//! objects fuse (the sum) or split (each piece keeps its primitives' shares).
+//!
 //! Substeps: symplectic Euler is stable for `omega h < 2`. Each step takes
 //! `n = max(n_stiff, n_damp, n_cfl)` substeps (capped by `solver.max_substeps`):
 //! - `n_stiff = ceil(h omega_max / solver.omega_h)`, with `omega_max^2 = max_i k_i / m_i`; the
@@ -22,6 +34,7 @@
 //! - `n_cfl = ceil(h v_max / (solver.cfl r_min))`: no centre moves more than a quarter of its
 //!   visible radius in a substep.
 
+use std::collections::BTreeMap;
 use std::time::Instant;
 
 use glam::DVec2;
@@ -34,9 +47,10 @@ use crate::grid::{Grid, Neighbours};
 use crate::influence::{assign_object_ids, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
-use crate::migrate::{migrate_primitive, Ctx, PrimOut, Touching};
+use crate::migrate::{migrate_primitive, Ctx, Pass, PrimOut, Touching};
 use crate::obstacle::Obstacles;
-use crate::scene::{ContactParams, Scene, SolverParams};
+use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
+use crate::volume::{bulge_position, find_sites, paper_strength, Controller, Site, BULGE_ID_BASE, MAX_STRENGTH};
 use crate::scene_file::{validate, SceneError};
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 
@@ -70,6 +84,7 @@ pub struct World {
     nbrs: Neighbours,
     outs: Vec<PrimOut>,
     forces: Vec<DVec2>,
+    displacement: Vec<DVec2>,
     uf: UnionFind,
     next_object: u32,
     objects: Vec<ObjectInfo>,
@@ -80,6 +95,20 @@ pub struct World {
     time: f64,
     pool: rayon::ThreadPool,
     threads: usize,
+    volume: VolumeParams,
+    mode: VolumeMode,
+    /// Fade of each mode's bulges, 0..1 (a switch ramps them over `volume.fade_time`).
+    fade_paper: f64,
+    fade_controlled: f64,
+    /// Rest area share of each body primitive.
+    rest_share: Vec<f64>,
+    controllers: BTreeMap<u32, Controller>,
+    sites: Vec<Site>,
+    site_scratch: Vec<(f64, f64, usize, usize)>,
+    /// For each bulge (index - bodies): its site and its paper-mode strength.
+    bulge_sites: Vec<(Site, f64)>,
+    affected: Vec<bool>,
+    area_scratch: Boundaries,
 }
 
 impl World {
@@ -143,6 +172,7 @@ impl World {
             nbrs: Neighbours::default(),
             outs: vec![PrimOut::default(); bodies],
             forces: vec![DVec2::ZERO; bodies],
+            displacement: vec![DVec2::ZERO; bodies],
             uf: UnionFind::default(),
             objects: Vec::new(),
             contacts: Vec::new(),
@@ -152,6 +182,17 @@ impl World {
             time: 0.0,
             pool,
             threads,
+            volume: scene.volume,
+            mode: scene.volume.mode,
+            fade_paper: (scene.volume.mode == VolumeMode::Paper) as u8 as f64,
+            fade_controlled: (scene.volume.mode == VolumeMode::Controlled) as u8 as f64,
+            rest_share: vec![0.0; bodies],
+            controllers: BTreeMap::new(),
+            sites: Vec::new(),
+            site_scratch: Vec::new(),
+            bulge_sites: Vec::new(),
+            affected: vec![false; bodies],
+            area_scratch: Boundaries::default(),
             scene,
         };
         // Settle the seeds and the initial objects (overlapping blendable primitives fuse)
@@ -159,14 +200,16 @@ impl World {
         for _ in 0..8 {
             let before = w.prims.object.clone();
             let mut m = StepMetrics::default();
-            w.neighbours(&mut m);
-            w.migrate(&mut m);
-            w.influence(&mut m);
+            w.surface(false, &mut m);
             if w.prims.object == before {
                 break;
             }
         }
+        w.init_rest_shares();
         let mut m = StepMetrics::default();
+        if w.volume_active() {
+            w.surface(true, &mut m);
+        }
         w.finish_step(&mut m, Instant::now());
         w.metrics = m;
         Ok(w)
@@ -176,12 +219,12 @@ impl World {
     pub fn step(&mut self) -> &StepMetrics {
         let start = Instant::now();
         let mut m = StepMetrics { step: self.step + 1, ..Default::default() };
+        self.advance_fades();
         let n = self.choose_substeps();
         let h = self.dt / n as f64;
-        for _ in 0..n {
-            self.neighbours(&mut m);
-            self.migrate(&mut m);
-            self.influence(&mut m);
+        let update = self.volume_active();
+        for k in 0..n {
+            self.surface(update && k + 1 == n, &mut m);
             self.integrate(h, &mut m);
         }
         m.substeps = n;
@@ -190,6 +233,58 @@ impl World {
         self.finish_step(&mut m, start);
         self.metrics = m;
         &self.metrics
+    }
+
+    /// Lets the surface settle where the primitives are, without moving them or advancing time:
+    /// one surface update (with the bulge update when volume preservation is on). Used by
+    /// experiments that prescribe positions.
+    pub fn relax(&mut self) -> &StepMetrics {
+        let start = Instant::now();
+        let mut m = StepMetrics { step: self.step, ..Default::default() };
+        self.advance_fades();
+        self.surface(self.volume_active(), &mut m);
+        self.finish_step(&mut m, start);
+        self.metrics = m;
+        &self.metrics
+    }
+
+    /// Switches volume preservation; the bulges of the old mode fade out and those of the new
+    /// one fade in over `volume.fade_time`.
+    pub fn set_volume_mode(&mut self, mode: VolumeMode) {
+        self.mode = mode;
+    }
+
+    pub fn volume_mode(&self) -> VolumeMode {
+        self.mode
+    }
+
+    fn advance_fades(&mut self) {
+        let rate = if self.volume.fade_time > 0.0 { self.dt / self.volume.fade_time } else { 1.0 };
+        let toward = |x: f64, on: bool| if on { (x + rate).min(1.0) } else { (x - rate).max(0.0) };
+        self.fade_paper = toward(self.fade_paper, self.mode == VolumeMode::Paper);
+        self.fade_controlled = toward(self.fade_controlled, self.mode == VolumeMode::Controlled);
+    }
+
+    /// Whether bulges exist or may be placed this step.
+    fn volume_active(&self) -> bool {
+        self.fade_paper > 0.0 || self.fade_controlled > 0.0 || self.prims.len() > self.bodies
+    }
+
+    /// One surface update: neighbours, seed migration (with the bulge update when asked),
+    /// influence graph.
+    fn surface(&mut self, bulge_update: bool, m: &mut StepMetrics) {
+        if bulge_update {
+            self.prims.truncate(self.bodies);
+            self.bulge_sites.clear();
+            self.neighbours(m);
+            self.migrate(Pass::BulgeFree, false, m);
+            self.place_bulges(m);
+        } else {
+            self.neighbours(m);
+            let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
+            self.migrate(pass, false, m);
+        }
+        self.influence(m);
     }
 
     /// The read-only view of the current state.
@@ -273,7 +368,8 @@ impl World {
         m.phase_ms.neighbours += ms(t);
     }
 
-    fn migrate(&mut self, m: &mut StepMetrics) {
+    /// Migrates the seeds of every body primitive, or only of the `affected` ones.
+    fn migrate(&mut self, pass: Pass, only_affected: bool, m: &mut StepMetrics) {
         let t = Instant::now();
         let ctx = Ctx {
             prims: &self.prims,
@@ -288,15 +384,154 @@ impl World {
         let n = self.n_seeds;
         let seeds = &mut self.seeds;
         let outs = &mut self.outs;
+        let affected = &self.affected;
         self.pool.install(|| {
-            seeds.par_chunks_mut(n).zip(outs.par_iter_mut()).enumerate().for_each(|(i, (s, o))| migrate_primitive(&ctx, i, s, o));
+            seeds.par_chunks_mut(n).zip(outs.par_iter_mut()).enumerate().for_each(|(i, (s, o))| {
+                if !only_affected || affected[i] {
+                    migrate_primitive(&ctx, i, s, o, pass);
+                }
+            });
         });
-        for o in &self.outs {
-            m.field_evals += o.evals as u64;
-            m.evals_per_seed_max = m.evals_per_seed_max.max(o.max_evals);
+        let mut count = 0;
+        for (i, o) in self.outs.iter().enumerate() {
+            if !only_affected || self.affected[i] {
+                m.field_evals += o.evals as u64;
+                m.evals_per_seed_max = m.evals_per_seed_max.max(o.max_evals);
+                count += 1;
+            }
         }
-        m.seed_migrations += (self.bodies * n) as u64;
+        m.seed_migrations += (count * n) as u64;
         m.phase_ms.migrate += ms(t);
+    }
+
+    /// The bulge update after the bulge-free first pass: sites, bulges, second pass, and in
+    /// `controlled` mode the gain correction pass.
+    fn place_bulges(&mut self, m: &mut StepMetrics) {
+        if self.fade_paper <= 0.0 && self.fade_controlled <= 0.0 {
+            return;
+        }
+        let t = Instant::now();
+        let n = self.n_seeds;
+        self.sites.clear();
+        for i in 0..self.bodies {
+            let r = 0.5 * self.prims.radius[i];
+            find_sites(i as u32, &self.seeds[i * n..(i + 1) * n], r, &mut self.sites, &mut self.site_scratch);
+        }
+        if self.sites.is_empty() {
+            m.phase_ms.volume += ms(t);
+            return;
+        }
+        let object = &self.prims.object;
+        self.sites.sort_by(|a, b| {
+            object[a.parent as usize].cmp(&object[b.parent as usize]).then(b.fan.total_cmp(&a.fan)).then(a.parent.cmp(&b.parent)).then(a.k.cmp(&b.k))
+        });
+        // per object: bound the count, measure the bulge-free area, place
+        let mut per_object: Vec<(u32, usize, usize, f64, f64, f64)> = Vec::new(); // (object, first bulge, end, loss, area0, rest)
+        let mut k = 0;
+        let (v, fp, fc) = (self.volume, self.fade_paper, self.fade_controlled);
+        let mut slot: BTreeMap<u32, u32> = BTreeMap::new();
+        while k < self.sites.len() {
+            let obj = self.prims.object[self.sites[k].parent as usize];
+            let mut e = k;
+            while e < self.sites.len() && self.prims.object[self.sites[e].parent as usize] == obj {
+                e += 1;
+            }
+            let keep = (e - k).min(v.max_bulges_per_object as usize);
+            let bodies: Vec<u32> = self.objects.iter().find(|o| o.id == obj).map(|o| o.bodies.clone()).unwrap_or_default();
+            let rest: f64 = bodies.iter().map(|&i| self.rest_share[i as usize]).sum();
+            let area0 = if fc > 0.0 { self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &bodies) } else { 0.0 };
+            let gain = self.controllers.entry(obj).or_default().gain;
+            let first = self.prims.len();
+            let mut loss = 0.0;
+            for site in self.sites[k..k + keep].to_vec() {
+                let p = site.parent as usize;
+                let reach = v.reach * self.prims.radius[p];
+                let sp = paper_strength(&site, v.alpha, v.beta, v.placement, reach);
+                let strength = (fp * sp + if fc > 0.0 { gain * site.fan / self.rest_share[p] } else { 0.0 }).min(MAX_STRENGTH);
+                loss += site.fan;
+                let s = slot.entry(site.parent).or_insert(0);
+                self.prims.push(Primitive {
+                    id: BULGE_ID_BASE + 8 * self.prims.id[p] + *s,
+                    pos: bulge_position(self.prims.pos[p], self.axes[site.k as usize], &site, v.placement),
+                    vel: self.prims.vel[p],
+                    mass: 0.0,
+                    radius: reach,
+                    strength,
+                    material: self.prims.material[p],
+                    object: obj,
+                    bulge_of: site.parent,
+                });
+                *s += 1;
+                self.bulge_sites.push((site, sp));
+            }
+            per_object.push((obj, first, self.prims.len(), loss, area0, rest));
+            k = e;
+        }
+        m.phase_ms.volume += ms(t);
+        // second pass: the seeds the bulges reach
+        self.neighbours(m);
+        self.mark_affected();
+        self.migrate(Pass::WithBulges, true, m);
+        if fc <= 0.0 {
+            return;
+        }
+        let t = Instant::now();
+        let mut corrected: Vec<(usize, f64, f64)> = Vec::new(); // (per_object index, old gain, area1)
+        for (idx, &(obj, first, end, loss, area0, rest)) in per_object.iter().enumerate() {
+            let bodies: Vec<u32> = self.objects.iter().find(|o| o.id == obj).map(|o| o.bodies.clone()).unwrap_or_default();
+            let area1 = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &bodies);
+            let target = area0 + fc * (rest - area0);
+            if (area1 - target).abs() <= v.tolerance * rest || loss <= 0.0 {
+                continue;
+            }
+            let c = self.controllers.get_mut(&obj).expect("inserted above");
+            let g0 = c.gain;
+            let g1 = c.next_gain(area1, target, loss);
+            c.gain = g1;
+            for b in first..end {
+                let (site, sp) = self.bulge_sites[b - self.bodies];
+                self.prims.strength[b] = (fp * sp + g1 * site.fan / self.rest_share[site.parent as usize]).min(MAX_STRENGTH);
+            }
+            corrected.push((idx, g0, area1));
+        }
+        m.phase_ms.volume += ms(t);
+        if corrected.is_empty() {
+            return;
+        }
+        self.migrate(Pass::WithBulges, true, m);
+        let t = Instant::now();
+        for (idx, g0, area1) in corrected {
+            let (obj, _, _, loss, _, _) = per_object[idx];
+            let bodies: Vec<u32> = self.objects.iter().find(|o| o.id == obj).map(|o| o.bodies.clone()).unwrap_or_default();
+            let area2 = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &bodies);
+            let c = self.controllers.get_mut(&obj).expect("inserted above");
+            let g1 = c.gain;
+            c.learn(g0, area1, g1, area2, loss);
+        }
+        m.phase_ms.volume += ms(t);
+    }
+
+    /// Marks the body primitives whose neighbour lists hold a bulge.
+    fn mark_affected(&mut self) {
+        for i in 0..self.bodies {
+            self.affected[i] = self.nbrs.of(i).iter().any(|&j| j as usize >= self.bodies);
+        }
+    }
+
+    fn init_rest_shares(&mut self) {
+        let n = self.n_seeds;
+        for o in &self.objects {
+            if o.bodies.len() == 1 {
+                let i = o.bodies[0] as usize;
+                let r = radius_at_level(self.prims.radius[i], self.prims.strength[i], ISO);
+                self.rest_share[i] = std::f64::consts::PI * r * r;
+            } else {
+                let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &o.bodies);
+                for &i in &o.bodies {
+                    self.rest_share[i as usize] = area * self.prims.mass[i as usize] / o.mass;
+                }
+            }
+        }
     }
 
     fn influence(&mut self, m: &mut StepMetrics) {
@@ -334,7 +569,9 @@ impl World {
         }
         for o in &self.outs {
             for &(j, f) in &o.reactions {
-                self.forces[j as usize] += f;
+                let j = j as usize;
+                let target = if j < self.bodies { j } else { self.prims.bulge_of[j] as usize };
+                self.forces[target] += f;
             }
         }
         m.phase_ms.forces += ms(t);
@@ -360,6 +597,12 @@ impl World {
             }
             self.prims.vel[i] = v;
             self.prims.pos[i] = to;
+            self.displacement[i] = to - from;
+        }
+        for b in self.bodies..self.prims.len() {
+            let p = self.prims.bulge_of[b] as usize;
+            self.prims.pos[b] += self.displacement[p];
+            self.prims.vel[b] = self.prims.vel[p];
         }
         m.phase_ms.integrate += ms(t);
     }
@@ -378,6 +621,7 @@ impl World {
                     bodies: Vec::new(),
                     bulges: 0,
                     area: 0.0,
+                    rest_area: 0.0,
                     mass: 0.0,
                     centre: DVec2::ZERO,
                     velocity: DVec2::ZERO,
@@ -386,6 +630,7 @@ impl World {
             let o = self.objects.last_mut().expect("pushed");
             if i < self.bodies {
                 o.bodies.push(i as u32);
+                o.rest_area += self.rest_share[i];
                 o.mass += self.prims.mass[i];
                 o.centre += self.prims.pos[i] * self.prims.mass[i];
                 o.velocity += self.prims.vel[i] * self.prims.mass[i];
@@ -427,6 +672,9 @@ impl World {
             }
         }
         self.contacts = map.into_values().collect();
+        self.controllers.retain(|id, _| self.objects.iter().any(|o| o.id == *id));
+        m.bulges = self.prims.len() - self.bodies;
+        m.area_error_max = self.objects.iter().filter(|o| o.rest_area > 0.0).map(|o| (o.area / o.rest_area - 1.0).abs()).fold(0.0, f64::max);
         m.squashed_seeds = self.seeds.iter().filter(|s| s.squashed()).count();
         m.objects = self.objects.len();
         m.contacts = self.contacts.len();

@@ -1,0 +1,176 @@
+//! Volume (area) preservation by bulge primitives (paper, sections 3.1-3.4).
+//!
+//! Once per step the world runs a first seed pass without bulges; there each seed's
+//! equilibrium distance `t_eq` is remembered while it is not squashed (section 3.1), and each
+//! run of squashed valid seeds of a body primitive yields two *sites*: the first unsquashed
+//! valid seeds on either side of the run (section 3.1: "bulging should commence from the first
+//! seed that has polygon neighbours squashed"). A bulge primitive is placed on each site's axis
+//! at `placement * t0` (inside the surface, section 3.4), with radius of influence
+//! `reach * R_parent`, and the seeds it reaches are migrated again (the two-pass scheme of
+//! section 3.3). Each site carries half its run's loss, in two metrics:
+//!
+//! - `d`: the paper's `sum (t_eq - t)` over the run's seeds (eq. [7]), times `dtheta / r` so
+//!   that it does not depend on the seed count or the blob size;
+//! - `fan`: the exact lost area of the star-shaped fan, `sum 1/2 (t_eq^2 - t^2) dtheta`.
+//!
+//! Strengths: `paper` mode uses eq. [8], `alpha f(x) + d^beta`, with `x` the bulge's distance
+//! to the surface (`(1 - placement) t0`) measured in the bulge's own kernel. `controlled` mode
+//! gives each site `g * fan / a_parent` and solves the object's gain `g` by a safeguarded
+//! Newton iteration on the measured area (see `world`).
+//!
+//! Runaway (the paper's figs. 7-8) cannot happen: bulges carry no seeds, so they never make
+//! sites; they are placed from this step's seeds, inside the surface; their number per primitive
+//! (`MAX_RUNS_PER_PRIMITIVE` runs, two sites each) and per object (`max_bulges_per_object`) is
+//! bounded, and so is their strength (`MAX_STRENGTH`).
+
+use glam::DVec2;
+
+use crate::kernel::wyvill;
+use crate::state::Seed;
+
+/// Most squashed runs of one primitive that get sites (the largest losses win).
+pub const MAX_RUNS_PER_PRIMITIVE: usize = 4;
+/// Largest strength of one bulge.
+pub const MAX_STRENGTH: f64 = 3.0;
+/// Largest controller gain.
+pub const MAX_GAIN: f64 = 60.0;
+/// Initial controller gain, and the initial sensitivity `dA/dg / L` (area per unit gain, per unit
+/// of total fan loss `L`), from the press experiment.
+pub const INITIAL_GAIN: f64 = 4.0;
+pub const INITIAL_SENSITIVITY: f64 = 0.25;
+/// Body ids below this; a bulge's id is `BULGE_ID_BASE + 8 * parent id + slot`.
+pub const BULGE_ID_BASE: u32 = 1 << 24;
+
+/// A place for a bulge: the first unsquashed seed next to a squashed run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Site {
+    pub parent: u32,
+    /// Seed index on the parent.
+    pub k: u32,
+    /// The seed's distance in the first (bulge-free) pass.
+    pub t0: f64,
+    /// Half the run's loss in the paper's metric `d` (eq. [7], normalised).
+    pub d: f64,
+    /// Half the run's exact fan area loss.
+    pub fan: f64,
+}
+
+/// Appends the sites of body primitive `parent` (visible radius `r`) from its seeds after the
+/// first pass. `scratch` is reused.
+pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, out: &mut Vec<Site>, scratch: &mut Vec<(f64, f64, usize, usize)>) {
+    let n = seeds.len();
+    let dtheta = std::f64::consts::TAU / n as f64;
+    let squashed = |k: usize| seeds[k].valid() && seeds[k].squashed();
+    if (0..n).all(squashed) || !(0..n).any(squashed) {
+        return;
+    }
+    scratch.clear();
+    for k in 0..n {
+        if squashed(k) && !squashed((k + n - 1) % n) {
+            let (mut len, mut d, mut fan) = (0, 0.0, 0.0);
+            while squashed((k + len) % n) {
+                let s = &seeds[(k + len) % n];
+                d += (s.t_eq - s.t0).max(0.0);
+                fan += 0.5 * (s.t_eq * s.t_eq - s.t0 * s.t0).max(0.0);
+                len += 1;
+            }
+            scratch.push((fan * dtheta, d * dtheta / r, k, len));
+        }
+    }
+    scratch.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)));
+    scratch.truncate(MAX_RUNS_PER_PRIMITIVE);
+    for &(fan, d, k, len) in scratch.iter() {
+        for side in [(k + n - 1) % n, (k + len) % n] {
+            let s = &seeds[side];
+            if s.valid() && !s.squashed() && s.t0 > 0.0 {
+                out.push(Site { parent, k: side as u32, t0: s.t0, d: 0.5 * d, fan: 0.5 * fan });
+            }
+        }
+    }
+}
+
+/// Eq. [8]: `alpha f(x) + d^beta`, with `x = (1 - placement) t0` measured by the bulge's kernel
+/// of radius `reach_radius`.
+pub fn paper_strength(site: &Site, alpha: f64, beta: f64, placement: f64, reach_radius: f64) -> f64 {
+    let x = (1.0 - placement) * site.t0;
+    let fx = wyvill(x * x / (reach_radius * reach_radius));
+    (alpha * fx + site.d.powf(beta)).min(MAX_STRENGTH)
+}
+
+/// Where the bulge of a site goes: on the site's axis at `placement * t0` from the parent's centre.
+pub fn bulge_position(centre: DVec2, axis: DVec2, site: &Site, placement: f64) -> DVec2 {
+    centre + axis * (placement * site.t0)
+}
+
+/// Per-object controller state of `controlled` mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Controller {
+    /// Gain `g`: a site's strength is `g * fan / a_parent`.
+    pub gain: f64,
+    /// Measured `dA/dg` divided by the object's total fan loss.
+    pub sensitivity: f64,
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Controller { gain: INITIAL_GAIN, sensitivity: INITIAL_SENSITIVITY }
+    }
+}
+
+impl Controller {
+    /// One safeguarded Newton step toward `area = target`, given the total fan loss `loss`.
+    pub fn next_gain(&self, area: f64, target: f64, loss: f64) -> f64 {
+        let slope = (self.sensitivity * loss).max(1e-9);
+        (self.gain - (area - target) / slope).clamp(0.0, MAX_GAIN)
+    }
+
+    /// Learns the sensitivity from two measurements, keeping it within sane bounds.
+    pub fn learn(&mut self, g0: f64, a0: f64, g1: f64, a1: f64, loss: f64) {
+        if (g1 - g0).abs() > 1e-6 && loss > 0.0 {
+            let s = (a1 - a0) / (g1 - g0) / loss;
+            if s.is_finite() && s > 0.0 {
+                self.sensitivity = s.clamp(0.02, 5.0);
+            }
+        }
+        self.gain = g1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::flags;
+
+    fn seed(t0: f64, t_eq: f64, squashed: bool) -> Seed {
+        Seed { t: t0, t0, t_eq, c: if squashed { -0.1 } else { 0.0 }, flags: flags::VALID | if squashed { flags::SQUASHED } else { 0 }, ..Default::default() }
+    }
+
+    #[test]
+    fn a_squashed_run_gets_a_site_at_each_end_with_half_its_loss() {
+        let mut seeds: Vec<Seed> = (0..60).map(|_| seed(40.0, 40.0, false)).collect();
+        for k in 40..50 {
+            seeds[k] = seed(30.0, 40.0, true);
+        }
+        let (mut out, mut scratch) = (Vec::new(), Vec::new());
+        find_sites(3, &seeds, 40.0, &mut out, &mut scratch);
+        assert_eq!(out.len(), 2);
+        assert_eq!((out[0].k, out[1].k), (39, 50));
+        let dtheta = std::f64::consts::TAU / 60.0;
+        assert!((out[0].fan - 0.5 * 10.0 * 0.5 * (1600.0 - 900.0) * dtheta).abs() < 1e-9);
+        assert!((out[0].d - 0.5 * 10.0 * 10.0 * dtheta / 40.0).abs() < 1e-12);
+        // nothing squashed, or everything: no sites
+        let flat: Vec<Seed> = (0..60).map(|_| seed(40.0, 40.0, false)).collect();
+        find_sites(0, &flat, 40.0, &mut out, &mut scratch);
+        assert_eq!(out.len(), 2);
+    }
+
+    #[test]
+    fn controller_steps_toward_the_target_and_learns() {
+        let mut c = Controller::default();
+        let g = c.next_gain(900.0, 1000.0, 100.0);
+        assert!(g > c.gain);
+        c.learn(4.0, 900.0, g, 1000.0, 100.0);
+        assert!((c.sensitivity - 100.0 / (g - 4.0) / 100.0).abs() < 1e-12);
+        assert_eq!(c.next_gain(1000.0, 1000.0, 100.0), c.gain);
+    }
+}

@@ -2,8 +2,9 @@
 """Writes the paper's nine funnel scenes (section 4.2) into assets/scenes/.
 
 low: blendable water, spread through the box; medium: blendable, start above the funnel
-(36: 18 above and 18 below); high: non-blending, start above the funnel (18 and 36 across the
-top band, overlapping), colliding constantly. Run from the repository root."""
+(36: 18 above and 18 below); high: non-blending, start above the funnel, colliding constantly (18 and 36
+do not fit above it without overlapping: they fill the top of the box on a hexagonal lattice,
+above the funnel and beside it). Run from the repository root."""
 import math, os
 
 MOUTH_Y, THROAT_Y = 480.0, 360.0
@@ -32,6 +33,20 @@ def lattice(n, x0, x1, y0, y1, cols):
         x = x0 + (x1 - x0) * (c / (cols - 1) if cols > 1 else 0.5)
         y = y1 - (y1 - y0) * (r / (rows - 1) if rows > 1 else 0.0)
         out.append((round(x, 3), round(y, 3)))
+    return out
+
+def hex_fill(n, top=655.0, left=45.0, right=655.0):
+    """n non-overlapping blobs on a hexagonal lattice (spacing 82), filled from the top row down,
+    left to right, skipping places that touch the funnel or the walls."""
+    out, row = [], 0
+    while len(out) < n:
+        y = top - row * 71.0
+        x = left + (41.0 if row % 2 else 0.0)
+        while x <= right and len(out) < n:
+            if clear((x, y), 44.0) and y > 44.0:
+                out.append((round(x, 3), round(y, 3)))
+            x += 82.0
+        row += 1
     return out
 
 def write(name, desc, prims, blend):
@@ -64,9 +79,9 @@ for n in (4, 18, 36):
         desc = f"{n} blendable blobs starting above the funnel"
     write(f"funnel-{n}-medium", desc, prims, "Always")
     if n == 4:
-        prims = lattice(4, 70.0, 270.0, 560.0, 560.0, 4)
-    elif n == 18:
-        prims = lattice(18, 45.0, 655.0, 520.0, 655.0, 9)
+        prims = hex_fill(4, top=560.0, left=50.0, right=300.0)
+        desc = "4 non-blending blobs starting above the funnel, colliding constantly"
     else:
-        prims = lattice(36, 45.0, 655.0, 510.0, 655.0, 12)
-    write(f"funnel-{n}-high", f"{n} non-blending blobs starting above the funnel, colliding constantly", prims, "Never")
+        prims = hex_fill(n)
+        desc = f"{n} non-blending blobs starting in the top of the box, above the funnel and beside it, colliding constantly"
+    write(f"funnel-{n}-high", desc, prims, "Never")

@@ -30,6 +30,8 @@ use crate::state::Seed;
 
 /// Most squashed runs of one primitive that get sites (the largest losses win).
 pub const MAX_RUNS_PER_PRIMITIVE: usize = 4;
+/// Most correction passes of `controlled` mode in one bulge update.
+pub const MAX_CORRECTIONS: usize = 3;
 /// Largest strength of one bulge.
 pub const MAX_STRENGTH: f64 = 3.0;
 /// Largest controller gain.
@@ -118,10 +120,13 @@ impl Default for Controller {
 }
 
 impl Controller {
-    /// One safeguarded Newton step toward `area = target`, given the total fan loss `loss`.
+    /// One safeguarded Newton step toward `area = target`, given the total fan loss `loss`: the
+    /// gain at most doubles (plus one) or halves per update, so a badly learnt sensitivity can
+    /// not throw it far.
     pub fn next_gain(&self, area: f64, target: f64, loss: f64) -> f64 {
         let slope = (self.sensitivity * loss).max(1e-9);
-        (self.gain - (area - target) / slope).clamp(0.0, MAX_GAIN)
+        let g = self.gain - (area - target) / slope;
+        g.clamp(0.5 * self.gain, 2.0 * self.gain + 1.0).clamp(0.0, MAX_GAIN)
     }
 
     /// Learns the sensitivity from two measurements, keeping it within sane bounds.
@@ -129,7 +134,9 @@ impl Controller {
         if (g1 - g0).abs() > 1e-6 && loss > 0.0 {
             let s = (a1 - a0) / (g1 - g0) / loss;
             if s.is_finite() && s > 0.0 {
-                self.sensitivity = s.clamp(0.02, 5.0);
+                // one measurement moves the estimate at most by a factor of two: a pass in which
+                // a contact changed says little about the gain
+                self.sensitivity = s.clamp(0.5 * self.sensitivity, 2.0 * self.sensitivity).clamp(0.02, 5.0);
             }
         }
         self.gain = g1;
@@ -170,7 +177,8 @@ mod tests {
         let g = c.next_gain(900.0, 1000.0, 100.0);
         assert!(g > c.gain);
         c.learn(4.0, 900.0, g, 1000.0, 100.0);
-        assert!((c.sensitivity - 100.0 / (g - 4.0) / 100.0).abs() < 1e-12);
+        let learnt = 100.0 / (g - 4.0) / 100.0;
+        assert!((c.sensitivity - learnt.clamp(0.5 * INITIAL_SENSITIVITY, 2.0 * INITIAL_SENSITIVITY)).abs() < 1e-12);
         assert_eq!(c.next_gain(1000.0, 1000.0, 100.0), c.gain);
     }
 }

@@ -50,7 +50,7 @@ use crate::material::{BlendTable, Material};
 use crate::migrate::{migrate_primitive, Ctx, Pass, PrimOut, Touching};
 use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
-use crate::volume::{bulge_position, find_sites, paper_strength, Controller, Site, BULGE_ID_BASE, MAX_STRENGTH};
+use crate::volume::{bulge_position, find_sites, paper_strength, Controller, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
 use crate::scene_file::{validate, SceneError};
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 
@@ -475,40 +475,70 @@ impl World {
         if fc <= 0.0 {
             return;
         }
-        let t = Instant::now();
-        let mut corrected: Vec<(usize, f64, f64)> = Vec::new(); // (per_object index, old gain, area1)
-        for (idx, &(obj, first, end, loss, area0, rest)) in per_object.iter().enumerate() {
-            let bodies: Vec<u32> = self.objects.iter().find(|o| o.id == obj).map(|o| o.bodies.clone()).unwrap_or_default();
-            let area1 = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &bodies);
-            let target = area0 + fc * (rest - area0);
-            if (area1 - target).abs() <= v.tolerance * rest || loss <= 0.0 {
-                continue;
+        // correction passes: a safeguarded Newton (secant once two measurements exist) on each
+        // object's gain, backtracking half-way when a pass made the error worse
+        let mut last: Vec<Option<(f64, f64)>> = vec![None; per_object.len()]; // (gain, area) measured
+        let mut best: Vec<(f64, f64)> = vec![(f64::INFINITY, 0.0); per_object.len()]; // (|error|, gain)
+        let mut final_best = true;
+        for pass in 0..=MAX_CORRECTIONS {
+            let t = Instant::now();
+            let mut changed = false;
+            for (idx, &(obj, first, end, loss, area0, rest)) in per_object.iter().enumerate() {
+                if loss <= 0.0 {
+                    continue;
+                }
+                let bodies: Vec<u32> = self.objects.iter().find(|o| o.id == obj).map(|o| o.bodies.clone()).unwrap_or_default();
+                let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &bodies);
+                let target = area0 + fc * (rest - area0);
+                let c = self.controllers.get_mut(&obj).expect("inserted above");
+                let g = c.gain;
+                if (area - target).abs() < best[idx].0 {
+                    best[idx] = ((area - target).abs(), g);
+                }
+                let mut next = None;
+                if let Some((g_prev, a_prev)) = last[idx] {
+                    if (area - target).abs() > (a_prev - target).abs() {
+                        next = Some(0.5 * (g_prev + g));
+                        c.gain = g_prev;
+                    } else {
+                        c.learn(g_prev, a_prev, g, area, loss);
+                    }
+                }
+                last[idx] = Some((c.gain, if next.is_some() { last[idx].map_or(area, |l| l.1) } else { area }));
+                if pass == MAX_CORRECTIONS {
+                    if best[idx].1 != g {
+                        // end on the best gain measured
+                        c.gain = best[idx].1;
+                        self.set_gain(first, end, fp, best[idx].1);
+                        final_best = false;
+                    }
+                    continue;
+                }
+                if (area - target).abs() <= v.tolerance * rest && next.is_none() {
+                    continue;
+                }
+                let g1 = next.unwrap_or_else(|| c.next_gain(area, target, loss));
+                c.gain = g1;
+                self.set_gain(first, end, fp, g1);
+                changed = true;
             }
-            let c = self.controllers.get_mut(&obj).expect("inserted above");
-            let g0 = c.gain;
-            let g1 = c.next_gain(area1, target, loss);
-            c.gain = g1;
-            for b in first..end {
-                let (site, sp) = self.bulge_sites[b - self.bodies];
-                self.prims.strength[b] = (fp * sp + g1 * site.fan / self.rest_share[site.parent as usize]).min(MAX_STRENGTH);
+            m.phase_ms.volume += ms(t);
+            if !changed {
+                break;
             }
-            corrected.push((idx, g0, area1));
+            self.migrate(Pass::WithBulges, true, m);
         }
-        m.phase_ms.volume += ms(t);
-        if corrected.is_empty() {
-            return;
+        if !final_best {
+            self.migrate(Pass::WithBulges, true, m);
         }
-        self.migrate(Pass::WithBulges, true, m);
-        let t = Instant::now();
-        for (idx, g0, area1) in corrected {
-            let (obj, _, _, loss, _, _) = per_object[idx];
-            let bodies: Vec<u32> = self.objects.iter().find(|o| o.id == obj).map(|o| o.bodies.clone()).unwrap_or_default();
-            let area2 = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &bodies);
-            let c = self.controllers.get_mut(&obj).expect("inserted above");
-            let g1 = c.gain;
-            c.learn(g0, area1, g1, area2, loss);
+    }
+
+    /// Sets the strengths of bulges `first..end` (one object's) for controller gain `gain`.
+    fn set_gain(&mut self, first: usize, end: usize, fade_paper: f64, gain: f64) {
+        for b in first..end {
+            let (site, sp) = self.bulge_sites[b - self.bodies];
+            self.prims.strength[b] = (fade_paper * sp + gain * site.fan / self.rest_share[site.parent as usize]).min(MAX_STRENGTH);
         }
-        m.phase_ms.volume += ms(t);
     }
 
     /// Marks the body primitives whose neighbour lists hold a bulge.

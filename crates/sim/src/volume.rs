@@ -91,12 +91,18 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, out: &mut Vec<Site>, scra
     }
 }
 
+/// Loss `d` below which the `alpha f(x)` term of eq. [8] is faded in linearly.
+pub const ALPHA_ONSET: f64 = 0.05;
+
 /// Eq. [8]: `alpha f(x) + d^beta`, with `x = (1 - placement) t0` measured by the bulge's kernel
-/// of radius `reach_radius`.
+/// of radius `reach_radius`. One change from the paper: the `alpha f(x)` term is multiplied by
+/// `min(1, d / ALPHA_ONSET)`, so a bulge grows from zero as a seed starts to be squashed. As
+/// printed, eq. [8] gives a bulge of strength `alpha f(x)` for the slightest squash, and a blob
+/// resting on the floor chatters: the bulge lifts it, the contact and the bulge vanish, it falls.
 pub fn paper_strength(site: &Site, alpha: f64, beta: f64, placement: f64, reach_radius: f64) -> f64 {
     let x = (1.0 - placement) * site.t0;
     let fx = wyvill(x * x / (reach_radius * reach_radius));
-    (alpha * fx + site.d.powf(beta)).min(MAX_STRENGTH)
+    (alpha * fx * (site.d / ALPHA_ONSET).min(1.0) + site.d.powf(beta)).min(MAX_STRENGTH)
 }
 
 /// Where the bulge of a site goes: on the site's axis at `placement * t0` from the parent's centre.

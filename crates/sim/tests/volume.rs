@@ -1,0 +1,176 @@
+//! Volume (area) preservation: the paper's Figure 10 made exact, the drop test, the funnel, live
+//! switching, runaway protection, and the three area measurements against each other.
+
+mod common;
+
+use common::*;
+use glam::DVec2;
+use isoblob_sim::area::{monte_carlo_area, reference_area, FieldProbe, MONTE_CARLO_SAMPLES};
+use isoblob_sim::experiment::{cut_disc_area, drop, press, Press};
+use isoblob_sim::material::Blend;
+use isoblob_sim::obstacle::ObstacleSpec;
+use isoblob_sim::scene::VolumeMode;
+use isoblob_sim::{World, WorldOptions};
+
+const DISC: f64 = std::f64::consts::PI * 1600.0;
+
+#[test]
+fn press_without_volume_preservation_loses_area_as_the_geometry_says() {
+    let pts = press(Press { mode: VolumeMode::Off, ..Default::default() });
+    assert!(pts.len() >= 41);
+    for p in &pts {
+        let geometry = cut_disc_area(40.0, 40.0 * (1.0 - p.displacement)) / DISC;
+        assert!((p.area_fraction - geometry).abs() < 1e-3, "d {}: {} vs {}", p.displacement, p.area_fraction, geometry);
+        assert_eq!(p.bulges, 0);
+    }
+    let half = pts.iter().find(|p| (p.displacement - 0.5).abs() < 1e-12).unwrap();
+    let geometry = cut_disc_area(40.0, 20.0) / DISC;
+    assert!((half.area_fraction / geometry - 1.0).abs() < 0.01, "{} vs {geometry}", half.area_fraction);
+    assert!(half.area_fraction < 0.81, "it does lose area: {}", half.area_fraction);
+}
+
+#[test]
+fn press_in_paper_mode_stays_within_7_percent_up_to_displacement_0_8() {
+    let pts = press(Press { mode: VolumeMode::Paper, ..Default::default() });
+    for p in pts.iter().filter(|p| p.displacement <= 0.8 + 1e-12) {
+        assert!((p.area_fraction - 1.0).abs() <= 0.07, "d {}: {}", p.displacement, p.area_fraction);
+        if p.displacement > 0.05 {
+            assert!(p.bulges >= 2, "d {}: {} bulges", p.displacement, p.bulges);
+        }
+    }
+}
+
+#[test]
+fn press_in_controlled_mode_stays_within_1_percent_up_to_displacement_0_8() {
+    let pts = press(Press { mode: VolumeMode::Controlled, ..Default::default() });
+    for p in pts.iter().filter(|p| p.displacement <= 0.8 + 1e-12) {
+        assert!((p.area_fraction - 1.0).abs() <= 0.01, "d {}: {}", p.displacement, p.area_fraction);
+        // Monte Carlo with 20,000 samples agrees within four standard errors
+        assert!((p.area_fraction_mc - p.area_fraction).abs() <= 4.0 * p.area_fraction_mc_stderr, "d {}: mc {} ref {}", p.displacement, p.area_fraction_mc, p.area_fraction);
+    }
+}
+
+#[test]
+fn drop_in_controlled_mode_stays_within_2_percent() {
+    let pts = drop(VolumeMode::Controlled, 300.0, 300, 5);
+    let worst = pts.iter().map(|p| (p.area_fraction - 1.0).abs()).fold(0.0, f64::max);
+    assert!(worst <= 0.02, "{worst}");
+    // it did land and squash: without volume preservation the same drop loses more than 2%
+    let off = drop(VolumeMode::Off, 300.0, 300, 5);
+    let worst_off = off.iter().map(|p| (p.area_fraction - 1.0).abs()).fold(0.0, f64::max);
+    assert!(worst_off > 0.02, "{worst_off}");
+    assert!(pts.iter().any(|p| p.bulges > 0));
+}
+
+#[test]
+fn funnel_36_high_in_controlled_mode_keeps_every_object_within_2_percent() {
+    let mut s = isoblob_sim::embedded::embedded("funnel-36-high").unwrap().unwrap();
+    s.volume.mode = VolumeMode::Controlled;
+    let mut w = world(&s);
+    let (mut worst, mut bulges) = (0.0f64, 0);
+    for _ in 0..1200 {
+        let m = w.step();
+        worst = worst.max(m.area_error_max);
+        bulges = bulges.max(m.bulges);
+    }
+    assert!(w.is_finite() && w.escaped() == 0);
+    assert!(bulges > 36, "the pile squashes: {bulges} bulges");
+    assert!(worst <= 0.02, "area_error_max {worst}");
+}
+
+#[test]
+fn switching_volume_preservation_every_50_steps_moves_no_seed_more_than_2_units() {
+    let mut w = embedded_world("drop-blob");
+    for _ in 0..400 {
+        w.step(); // at rest on the floor
+    }
+    let positions = |w: &World| -> Vec<DVec2> { (0..60).map(|k| w.frame().seed_position(0, k)).collect() };
+    let mut before = positions(&w);
+    let modes = [VolumeMode::Paper, VolumeMode::Off, VolumeMode::Controlled, VolumeMode::Paper, VolumeMode::Controlled, VolumeMode::Off];
+    let mut worst: f64 = 0.0;
+    for step in 0..600 {
+        if step % 50 == 0 {
+            w.set_volume_mode(modes[(step / 50) % modes.len()]);
+        }
+        w.step();
+        assert!(w.is_finite(), "step {step}");
+        let now = positions(&w);
+        for (a, b) in before.iter().zip(&now) {
+            worst = worst.max((*a - *b).length());
+        }
+        before = now;
+    }
+    assert!(worst <= 2.0, "a seed moved {worst} units in one step");
+    // and a busy scene survives the same switching
+    let mut w = embedded_world("funnel-36-high");
+    for step in 0..900 {
+        if step % 50 == 0 {
+            w.set_volume_mode(modes[(step / 50) % modes.len()]);
+        }
+        w.step();
+        assert!(w.is_finite(), "funnel step {step}");
+    }
+    assert_eq!(w.escaped(), 0);
+}
+
+#[test]
+fn a_violent_collision_cannot_start_the_bulge_cascade() {
+    for mode in [VolumeMode::Paper, VolumeMode::Controlled] {
+        let mut prims = Vec::new();
+        for k in 0..8 {
+            let a = k as f64 * std::f64::consts::TAU / 8.0;
+            prims.push(blob(350.0 + 200.0 * a.cos(), 350.0 + 200.0 * a.sin(), -3000.0 * a.cos(), -3000.0 * a.sin(), "a"));
+        }
+        let mut s = boxed(free_scene(vec![material("a", Blend::Never)], prims));
+        s.gravity = (0.0, 0.0);
+        s.volume.mode = mode;
+        let max_per_object = s.volume.max_bulges_per_object as usize;
+        let mut w = World::new(&s, WorldOptions::default()).unwrap();
+        let mut seen = 0;
+        for step in 0..240 {
+            w.step();
+            let f = w.frame();
+            let probe = FieldProbe::new(f);
+            for o in f.objects {
+                assert!(o.bulges as usize <= max_per_object.min(8 * o.bodies.len()), "{mode:?} step {step}: {} bulges", o.bulges);
+            }
+            for b in f.bodies..f.primitives.len() {
+                seen += 1;
+                let parent = f.primitives.bulge_of[b] as usize;
+                assert!(f.primitives.strength[b] <= 3.0 && f.primitives.strength[b].is_finite());
+                assert!(probe.inside(f.primitives.object[parent], f.primitives.pos[b]), "{mode:?} step {step}: a bulge outside its parent's surface");
+            }
+        }
+        assert!(w.is_finite() && w.escaped() == 0);
+        assert!(seen > 100, "{mode:?}: the collision made bulges ({seen})");
+    }
+}
+
+#[test]
+fn the_three_area_measures_agree_with_each_other_and_with_a_lone_circle() {
+    let w = world(&free_scene(vec![material("w", Blend::Always)], vec![blob(350.0, 350.0, 0.0, 0.0, "w")]));
+    let f = w.frame();
+    let id = f.objects[0].id;
+    let reference = reference_area(&f, id);
+    assert!((reference / DISC - 1.0).abs() < 1e-4, "reference {reference} vs {DISC}");
+    assert!((f.objects[0].area / DISC - 1.0).abs() < 1e-9, "seed estimate {}", f.objects[0].area);
+    let (mc, se) = monte_carlo_area(&f, id, MONTE_CARLO_SAMPLES, 7);
+    assert!((mc - DISC).abs() < 4.0 * se && se < 0.01 * DISC, "mc {mc} ± {se}");
+    // a blended pair
+    let w = world(&free_scene(vec![material("w", Blend::Always)], vec![blob(320.0, 350.0, 0.0, 0.0, "w"), blob(380.0, 350.0, 0.0, 0.0, "w")]));
+    let f = w.frame();
+    let id = f.objects[0].id;
+    let reference = reference_area(&f, id);
+    let seeds = f.objects[0].area;
+    let (mc, se) = monte_carlo_area(&f, id, MONTE_CARLO_SAMPLES, 8);
+    assert!((seeds / reference - 1.0).abs() < 0.01, "seeds {seeds} reference {reference}");
+    assert!((mc - reference).abs() < 4.0 * se, "mc {mc} ± {se}, reference {reference}");
+    assert!(reference > 1.6 * DISC && reference < 2.2 * DISC, "{reference}");
+    // a blob cut by the floor: the reference matches the circular segment
+    let mut s = free_scene(vec![material("w", Blend::Always)], vec![blob(350.0, 25.0, 0.0, 0.0, "w")]);
+    s.obstacles = vec![ObstacleSpec::Box];
+    let w = world(&s);
+    let f = w.frame();
+    let reference = reference_area(&f, f.objects[0].id);
+    assert!((reference / cut_disc_area(40.0, 25.0) - 1.0).abs() < 1e-4, "{reference}");
+}

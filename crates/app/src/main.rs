@@ -1,5 +1,7 @@
 //! `isoblob`: the desktop app and its headless subcommands.
 
+mod experiment;
+mod plot;
 mod run;
 mod shot;
 
@@ -20,6 +22,9 @@ enum Command {
     Run(run::RunArgs),
     /// Render a scene headless into a PNG with the app's renderer.
     Shot(shot::ShotArgs),
+    /// The paper's volume experiments (Figure 10).
+    #[command(subcommand)]
+    Experiment(experiment::Experiment),
     /// List the embedded scenes.
     Scenes,
 }
@@ -36,6 +41,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Shot(args)) => shot::shot(&args),
+        Some(Command::Experiment(e)) => experiment::run(&e),
         Some(Command::Scenes) => {
             for n in isoblob_sim::embedded::names() {
                 println!("{n}");

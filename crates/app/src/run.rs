@@ -19,6 +19,9 @@ pub struct RunArgs {
     /// Seeds per primitive (8..=720), overriding the scene's.
     #[arg(long)]
     pub seeds: Option<u32>,
+    /// Volume preservation mode, overriding the scene's.
+    #[arg(long, value_enum)]
+    pub volume: Option<crate::experiment::Volume>,
     /// Worker threads (0: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -46,15 +49,35 @@ struct Summary {
     substeps_mean: f64,
     field_evals_per_seed_mean: f64,
     field_evals_per_seed_max: u32,
+    volume: &'static str,
+    area_error_max: f64,
+    bulges_max: usize,
     finite: bool,
     escaped: usize,
     state_hash: String,
 }
 
-const CSV_HEADER: &str = "step,substeps,step_ms,neighbours_ms,migrate_ms,forces_ms,cohesion_ms,influence_ms,integrate_ms,boundary_ms,field_evals,evals_per_seed_mean,evals_per_seed_max,objects,contacts,squashed_seeds,fusions,splits,kinetic_energy,area_total";
+const CSV_HEADER: &str = "step,substeps,step_ms,neighbours_ms,migrate_ms,forces_ms,cohesion_ms,influence_ms,integrate_ms,boundary_ms,volume_ms,field_evals,evals_per_seed_mean,evals_per_seed_max,objects,contacts,squashed_seeds,fusions,splits,kinetic_energy,area_total,bulges,area_error_max";
 
 pub fn run(args: &RunArgs) -> Result<()> {
-    let scene = isoblob_sim::embedded::resolve(&args.scene)?;
+    let mut scene = isoblob_sim::embedded::resolve(&args.scene)?;
+    if scene.name.is_empty() {
+        scene.name = args.scene.clone();
+    }
+    if let Some(n) = args.seeds {
+        if !isoblob_sim::scene::SEEDS_RANGE.contains(&n) {
+            anyhow::bail!("--seeds: {n} is out of range: allowed {:?}", isoblob_sim::scene::SEEDS_RANGE);
+        }
+    }
+    if let Some(v) = args.volume {
+        scene.volume.mode = v.into();
+    }
+    for p in [&args.export_state, &args.metrics].into_iter().flatten() {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        if !dir.is_dir() {
+            anyhow::bail!("{}: the directory {} does not exist", p.display(), dir.display());
+        }
+    }
     let mut world = World::new(&scene, WorldOptions { threads: args.threads, seeds: args.seeds })?;
     let mut csv = match &args.metrics {
         Some(p) => {
@@ -67,6 +90,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     let mut times = Vec::with_capacity(args.steps as usize);
     let (mut evals, mut migrations, mut evals_max, mut substeps) = (0u64, 0u64, 0u32, 0u64);
+    let (mut area_error_max, mut bulges_max) = (world.frame().metrics.area_error_max, world.frame().metrics.bulges);
     for _ in 0..args.steps {
         let m = *world.step();
         times.push(m.step_ms);
@@ -74,15 +98,17 @@ pub fn run(args: &RunArgs) -> Result<()> {
         migrations += m.seed_migrations;
         evals_max = evals_max.max(m.evals_per_seed_max);
         substeps += m.substeps as u64;
+        area_error_max = area_error_max.max(m.area_error_max);
+        bulges_max = bulges_max.max(m.bulges);
         if let Some((p, w)) = csv.as_mut() {
             let area: f64 = world.frame().objects.iter().map(|o| o.area).sum();
             let ph = m.phase_ms;
             writeln!(
                 w,
-                "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{},{},{},{},{},{},{:.6e},{:.6}",
-                m.step, m.substeps, m.step_ms, ph.neighbours, ph.migrate, ph.forces, ph.cohesion, ph.influence, ph.integrate, ph.boundary,
+                "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{},{},{},{},{},{},{:.6e},{:.6},{},{:.6}",
+                m.step, m.substeps, m.step_ms, ph.neighbours, ph.migrate, ph.forces, ph.cohesion, ph.influence, ph.integrate, ph.boundary, ph.volume,
                 m.field_evals, m.evals_per_seed_mean, m.evals_per_seed_max, m.objects, m.contacts, m.squashed_seeds, m.fusions, m.splits,
-                m.kinetic_energy, area
+                m.kinetic_energy, area, m.bulges, m.area_error_max
             )
             .with_context(|| format!("{}: cannot write the metrics file", p.display()))?;
         }
@@ -104,21 +130,30 @@ pub fn run(args: &RunArgs) -> Result<()> {
         substeps_mean: if args.steps > 0 { substeps as f64 / args.steps as f64 } else { 0.0 },
         field_evals_per_seed_mean: if migrations > 0 { evals as f64 / migrations as f64 } else { 0.0 },
         field_evals_per_seed_max: evals_max,
+        volume: world.volume_mode().name(),
+        area_error_max,
+        bulges_max,
         finite: world.is_finite(),
         escaped: world.escaped(),
         state_hash: format!("{:016x}", world.state_hash()),
     };
     if let Some(p) = &args.export_state {
-        let text = serde_json::to_string_pretty(&ExportedState::of(&world))?;
+        let mut state = ExportedState::of(&world);
+        // the exported area is the reference quadrature's
+        for o in &mut state.objects {
+            o.area = isoblob_sim::area::reference_area(&world.frame(), o.id);
+        }
+        let text = serde_json::to_string_pretty(&state)?;
         std::fs::write(p, text).with_context(|| format!("{}: cannot write the state file", p.display()))?;
     }
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
     } else {
         println!(
-            "{}: {} steps, {} primitives, {} objects, step {:.3} ms median ({:.3} p99), {:.2} substeps, {:.2} field evaluations per seed (max {}), finite {}, escaped {}, state {}",
+            "{}: {} steps, {} primitives, {} objects, step {:.3} ms median ({:.3} p99), {:.2} substeps, {:.2} field evaluations per seed (max {}), volume {}, area error max {:.4}, bulges max {}, finite {}, escaped {}, state {}",
             summary.scene, summary.steps, summary.primitives, summary.objects, summary.step_ms_median, summary.step_ms_p99,
-            summary.substeps_mean, summary.field_evals_per_seed_mean, summary.field_evals_per_seed_max, summary.finite, summary.escaped, summary.state_hash
+            summary.substeps_mean, summary.field_evals_per_seed_mean, summary.field_evals_per_seed_max, summary.volume, summary.area_error_max,
+            summary.bulges_max, summary.finite, summary.escaped, summary.state_hash
         );
     }
     Ok(())

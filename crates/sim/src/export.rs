@@ -27,7 +27,8 @@ pub struct ExportedPrimitive {
 #[derive(Clone, Debug, Serialize)]
 pub struct ExportedObject {
     pub id: u32,
-    /// The simulation's own area figure for the object (from its seeds).
+    /// Area of the object: the seed estimate from `ExportedState::of`; `isoblob run
+    /// --export-state` replaces it with the reference quadrature.
     pub area: f64,
     pub primitives: Vec<u32>,
 }

@@ -1,0 +1,93 @@
+//! Line charts as PNG files, drawn with plotters into a pixel buffer (the font is embedded, so
+//! no system font is needed) and encoded with `image`.
+
+use std::path::Path;
+
+use anyhow::{anyhow, Context, Result};
+use plotters::prelude::*;
+
+/// The embedded font (DejaVu Sans; its licence is in assets/fonts).
+const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+
+/// One line of a chart.
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    /// Draw as a dashed reference line.
+    pub dashed: bool,
+}
+
+/// One panel: title, axis labels, axis ranges and its lines.
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    pub series: Vec<Series>,
+}
+
+const COLOURS: [RGBColor; 6] = [RGBColor(200, 60, 40), RGBColor(230, 150, 20), RGBColor(30, 110, 200), RGBColor(40, 150, 80), RGBColor(120, 70, 170), RGBColor(90, 90, 90)];
+
+fn register() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// Draws the panels side by side into a PNG of `width` x `height` pixels.
+pub fn write_png(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<()> {
+    register();
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("drawing: {e}"))?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (area, p) in areas.iter().zip(panels) {
+            draw_panel(area, p).map_err(|e| anyhow!("drawing {}: {e}", p.title))?;
+        }
+        root.present().map_err(|e| anyhow!("drawing: {e}"))?;
+    }
+    let img = image::RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("bad image buffer"))?;
+    img.save(path).with_context(|| format!("{}: cannot write the PNG", path.display()))
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, p: &Panel) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(58)
+        .build_cartesian_2d(p.x_range.0..p.x_range.1, p.y_range.0..p.y_range.1)?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label.as_str())
+        .y_desc(p.y_label.as_str())
+        .label_style(("sans-serif", 14))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    for (k, s) in p.series.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        let style = ShapeStyle { color: colour.to_rgba(), filled: false, stroke_width: 2 };
+        if s.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(s.points.iter().copied(), 6, 4, style))?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+        } else {
+            chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), style))?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .label_font(("sans-serif", 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}

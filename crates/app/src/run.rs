@@ -66,16 +66,17 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     if let Some(n) = args.seeds {
         if !isoblob_sim::scene::SEEDS_RANGE.contains(&n) {
-            anyhow::bail!("--seeds: {n} is out of range: allowed {:?}", isoblob_sim::scene::SEEDS_RANGE);
+            anyhow::bail!("{}: --seeds: {n} is out of range: allowed {:?}", args.scene, isoblob_sim::scene::SEEDS_RANGE);
         }
     }
     if let Some(v) = args.volume {
         scene.volume.mode = v.into();
     }
-    for p in [&args.export_state, &args.metrics].into_iter().flatten() {
+    for (flag, p) in [("--export-state", &args.export_state), ("--metrics", &args.metrics)] {
+        let Some(p) = p else { continue };
         let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
         if !dir.is_dir() {
-            anyhow::bail!("{}: the directory {} does not exist", p.display(), dir.display());
+            anyhow::bail!("{flag} {}: the directory {} does not exist", p.display(), dir.display());
         }
     }
     let mut world = World::new(&scene, WorldOptions { threads: args.threads, seeds: args.seeds })?;

@@ -2,6 +2,7 @@
 
 mod experiment;
 mod plot;
+mod report;
 mod run;
 mod shot;
 
@@ -25,6 +26,8 @@ enum Command {
     /// The paper's volume experiments (Figure 10).
     #[command(subcommand)]
     Experiment(experiment::Experiment),
+    /// Write the report: work-precision, long runs, stability, Figure 11, cost growth.
+    Report(report::ReportArgs),
     /// List the embedded scenes.
     Scenes,
 }
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Shot(args)) => shot::shot(&args),
         Some(Command::Experiment(e)) => experiment::run(&e),
+        Some(Command::Report(a)) => report::run(&a),
         Some(Command::Scenes) => {
             for n in isoblob_sim::embedded::names() {
                 println!("{n}");

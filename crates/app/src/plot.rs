@@ -91,3 +91,77 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
         .draw()?;
     Ok(())
 }
+
+/// A grouped bar chart: one group of bars per category, one bar per series; an optional dashed
+/// horizontal reference line `(value, label)`.
+pub fn write_bars(path: &Path, width: u32, height: u32, title: &str, y_label: &str, categories: &[String], groups: &[(String, Vec<f64>)], reference: Option<(f64, &str)>) -> Result<()> {
+    register();
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("drawing: {e}"))?;
+        let y_max = groups.iter().flat_map(|g| g.1.iter().copied()).chain(reference.map(|r| r.0)).fold(1.0f64, |a, b| if b.is_finite() { a.max(b) } else { a }) * 1.15;
+        let y_min = groups.iter().flat_map(|g| g.1.iter().copied()).fold(0.0f64, |a, b| if b.is_finite() { a.min(b) } else { a }) * 1.15;
+        let n = categories.len() as f64;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(60)
+            .y_label_area_size(60)
+            .build_cartesian_2d(-0.5f64..n - 0.5, y_min..y_max)
+            .map_err(|e| anyhow!("drawing: {e}"))?;
+        let cats = categories.to_vec();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(categories.len())
+            .x_label_formatter(&move |x| {
+                let k = x.round();
+                if (x - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < cats.len() {
+                    cats[k as usize].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(y_label)
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(|e| anyhow!("drawing: {e}"))?;
+        let width_each = 0.8 / groups.len().max(1) as f64;
+        for (g, (label, values)) in groups.iter().enumerate() {
+            let colour = COLOURS[g % COLOURS.len()];
+            let bars: Vec<Rectangle<(f64, f64)>> = values
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.is_finite())
+                .map(|(c, &v)| {
+                    let x0 = c as f64 - 0.4 + g as f64 * width_each;
+                    Rectangle::new([(x0, 0.0), (x0 + width_each * 0.9, v)], colour.filled())
+                })
+                .collect();
+            chart
+                .draw_series(bars)
+                .map_err(|e| anyhow!("drawing: {e}"))?
+                .label(label.as_str())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled()));
+        }
+        if let Some((v, label)) = reference {
+            chart
+                .draw_series(DashedLineSeries::new(vec![(-0.5, v), (n - 0.5, v)], 6, 4, ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 1 }))
+                .map_err(|e| anyhow!("drawing: {e}"))?
+                .label(label)
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .label_font(("sans-serif", 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| anyhow!("drawing: {e}"))?;
+        root.present().map_err(|e| anyhow!("drawing: {e}"))?;
+    }
+    let img = image::RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("bad image buffer"))?;
+    img.save(path).with_context(|| format!("{}: cannot write the PNG", path.display()))
+}

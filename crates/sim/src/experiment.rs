@@ -124,3 +124,33 @@ pub fn drop(mode: VolumeMode, height: f64, steps: u64, every: u64) -> Vec<DropPo
     }
     out
 }
+
+/// A rain of `n` blobs (radius of influence 80) into a box scaled to keep the funnel scenes'
+/// density (36 blobs in 700 x 700): side `700 sqrt(n / 36)`. Blobs start on a jittered lattice in
+/// the upper part of the box, falling, half of them blendable water and half non-blending oil
+/// (`seed` makes the jitter). Used by the cost-growth study and the `rain-*` scenes.
+pub fn rain_scene(n: usize, seed: u64) -> Scene {
+    use crate::material::{Blend, Material};
+    use rand::{Rng, SeedableRng};
+    let side = 700.0 * (n as f64 / 36.0).sqrt();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let cols = ((side - 80.0) / 90.0).floor().max(1.0) as usize;
+    let mut primitives = Vec::with_capacity(n);
+    for k in 0..n {
+        let (r, c) = (k / cols, k % cols);
+        let x = 45.0 + 90.0 * c as f64 + rng.random_range(-4.0..4.0);
+        let y = side - 45.0 - 90.0 * r as f64 + rng.random_range(-4.0..4.0);
+        let material = if rng.random_bool(0.5) { "water" } else { "oil" };
+        primitives.push(PrimitiveSpec { pos: (x, y.max(45.0)), vel: (rng.random_range(-60.0..60.0), -200.0), radius: 80.0, material: Some(material.into()) });
+    }
+    let oil = Material { name: "oil".into(), color: (0.93, 0.72, 0.18), density: 0.8, blend_self: Blend::Never, ..Material::default_water() };
+    Scene {
+        name: format!("rain-{n}"),
+        description: format!("{n} blobs raining into a {side:.0} x {side:.0} box"),
+        size: (side, side),
+        obstacles: vec![ObstacleSpec::Box],
+        materials: vec![Material::default_water(), oil],
+        primitives,
+        ..Scene::default()
+    }
+}

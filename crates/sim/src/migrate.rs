@@ -9,7 +9,7 @@ use crate::field::{for_each_contracting, seed_sample};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
 use crate::obstacle::Obstacles;
-use crate::root::{migrate, Ending};
+use crate::root::{migrate_with, Ending, Method};
 use crate::scene::ContactParams;
 use crate::grid::Neighbours;
 use crate::state::{flags, Primitives, Seed, NONE};
@@ -59,6 +59,7 @@ pub struct Ctx<'a> {
     pub blend: &'a BlendTable,
     pub contact: ContactParams,
     pub tolerance: f64,
+    pub method: Method,
     /// Whether any pair of materials may fuse (else fusion checks are skipped).
     pub fusion: bool,
 }
@@ -96,7 +97,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
         let t_hi = hit.map_or(r, |h| h.t);
         let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
-        let m = migrate(start, t_hi, ctx.tolerance, |t| seed_sample(prims, nbrs, i, x + u * t, u));
+        let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, |t| seed_sample(prims, nbrs, i, x + u * t, u));
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
         let s = m.sample;

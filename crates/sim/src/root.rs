@@ -31,9 +31,81 @@ pub struct Migration<S> {
 /// before the bracket is below the length tolerance (64 halvings of `t_hi`).
 pub const MAX_EVALS: u32 = 96;
 
+/// Root-finding method of seed migration. The step uses `Safeguarded`; the others exist to be
+/// compared with it in the report's work-precision study.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Method {
+    /// Find a bracket by doubling steps, then halve it.
+    Bisection,
+    /// Secant iterations from the previous position, clamped to `[0, t_hi]`.
+    Secant,
+    /// Newton iterations from the previous position, clamped to `[0, t_hi]`.
+    Newton,
+    /// Newton inside the known bracket, doubling steps to find one, bisection as the fallback.
+    #[default]
+    Safeguarded,
+}
+
+impl Method {
+    pub const ALL: [Method; 4] = [Method::Bisection, Method::Secant, Method::Newton, Method::Safeguarded];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Bisection => "bisection",
+            Method::Secant => "secant",
+            Method::Newton => "newton",
+            Method::Safeguarded => "safeguarded",
+        }
+    }
+}
+
+/// Migrates a seed with the given method (see [`migrate`] for the contract).
+pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
+    match method {
+        Method::Safeguarded => migrate(t_prev, t_hi, tol, eval),
+        Method::Bisection => migrate_inner(t_prev, t_hi, tol, &mut eval, false),
+        Method::Newton | Method::Secant => {
+            let clamp = |t: f64| if t.is_finite() { t.clamp(0.0, t_hi) } else { 0.5 * t_hi };
+            let mut t = clamp(t_prev);
+            let (mut h, mut dh, mut s) = eval(t);
+            let mut evals = 1;
+            let (mut t_old, mut h_old) = (f64::NAN, f64::NAN);
+            while h.abs() > tol && evals < MAX_EVALS {
+                let slope = if method == Method::Newton || !t_old.is_finite() || t == t_old { dh } else { (h - h_old) / (t - t_old) };
+                if !(slope.is_finite() && slope != 0.0) {
+                    break;
+                }
+                let next = clamp(t - h / slope);
+                if next == t {
+                    break;
+                }
+                t_old = t;
+                h_old = h;
+                t = next;
+                (h, dh, s) = eval(t);
+                evals += 1;
+            }
+            let ending = if h.abs() <= tol {
+                Ending::Root
+            } else if h > 0.0 && t >= t_hi {
+                Ending::AtHigh
+            } else if h < 0.0 && t <= 0.0 {
+                Ending::AtZero
+            } else {
+                Ending::Root
+            };
+            Migration { t, h, sample: s, evals, ending }
+        }
+    }
+}
+
 /// Migrates a seed from `t_prev` to a root in `[0, t_hi]`. `eval(t)` returns
 /// `(h, dh/dt, sample)`; `tol` bounds `|h|` at a root.
 pub fn migrate<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
+    migrate_inner(t_prev, t_hi, tol, &mut eval, true)
+}
+
+fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
     let tol_t = 1e-12 * t_hi.max(1.0);
     let mut t = if t_prev.is_finite() { t_prev.clamp(0.0, t_hi) } else { 0.5 * t_hi };
     let (mut h, mut dh, mut s) = eval(t);
@@ -66,7 +138,7 @@ pub fn migrate<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f
             let ending = if h > 0.0 { Ending::AtHigh } else { Ending::AtZero };
             return Migration { t, h, sample: s, evals, ending };
         }
-        let newton = if dh < 0.0 && dh.is_finite() { t - h / dh } else { f64::NAN };
+        let newton = if use_newton && dh < 0.0 && dh.is_finite() { t - h / dh } else { f64::NAN };
         let next = match (inside, outside) {
             (Some(a), Some(b)) => {
                 let (lo, hi) = if a < b { (a, b) } else { (b, a) };
@@ -121,6 +193,23 @@ mod tests {
         let m = migrate(10.0, 80.0, 1e-12, |t| (-1.0 - t, -1.0, ()));
         assert_eq!(m.ending, Ending::AtZero);
         assert_eq!(m.t, 0.0);
+    }
+
+    #[test]
+    fn every_method_finds_a_curved_root() {
+        // h(t) = f(t^2/80^2) - 0.5: the lone blob, root at 40
+        let h = |t: f64| {
+            let (f, df) = crate::kernel::wyvill_dq(t * t / 6400.0);
+            (f - 0.5, df * 2.0 * t / 6400.0, ())
+        };
+        for m in Method::ALL {
+            let r = migrate_with(m, 35.0, 80.0, 1e-12, h);
+            assert!((r.t - 40.0).abs() < 1e-8, "{m:?}: {}", r.t);
+            assert_eq!(r.ending, Ending::Root);
+        }
+        let bis = migrate_with(Method::Bisection, 35.0, 80.0, 1e-12, h).evals;
+        let safe = migrate_with(Method::Safeguarded, 35.0, 80.0, 1e-12, h).evals;
+        assert!(safe < bis, "safeguarded {safe} vs bisection {bis}");
     }
 
     #[test]

@@ -109,11 +109,13 @@ pub struct SolverParams {
     pub cfl: f64,
     /// Most substeps in one step.
     pub max_substeps: u32,
+    /// Root-finding method of seed migration (default `Safeguarded`).
+    pub root: crate::root::Method,
 }
 
 impl Default for SolverParams {
     fn default() -> Self {
-        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64 }
+        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded }
     }
 }
 

@@ -319,6 +319,32 @@ impl World {
         self.step
     }
 
+    /// Replaces the numerical parameters (root finder, tolerance, substep bounds).
+    pub fn set_solver(&mut self, solver: SolverParams) {
+        self.solver = solver;
+    }
+
+    /// `|G - Iso|` at every valid seed that ended on a root (not clamped, collapsed or at the
+    /// radius of influence), for the primitives where they are now: meaningful right after
+    /// `relax`, before anything moves.
+    pub fn seed_residuals(&self) -> Vec<f64> {
+        let n = self.n_seeds;
+        let mut out = Vec::new();
+        for i in 0..self.bodies {
+            let nbrs = self.nbrs.of(i);
+            for k in 0..n {
+                let s = &self.seeds[i * n + k];
+                if s.flags & (crate::state::flags::CLAMPED | crate::state::flags::COLLAPSED | crate::state::flags::AT_MAX) != 0 {
+                    continue;
+                }
+                let u = self.axes[k];
+                let (h, _, _) = crate::field::seed_sample(&self.prims, nbrs, i, self.prims.pos[i] + u * s.t, u);
+                out.push(h.abs());
+            }
+        }
+        out
+    }
+
     /// Overwrites a primitive's centre and velocity (drag, tests, prescribed motion).
     pub fn set_motion(&mut self, i: usize, pos: DVec2, vel: DVec2) {
         self.prims.pos[i] = pos;
@@ -379,6 +405,7 @@ impl World {
             blend: &self.blend,
             contact: self.contact,
             tolerance: self.solver.tolerance,
+            method: self.solver.root,
             fusion: self.fusion_possible,
         };
         let n = self.n_seeds;

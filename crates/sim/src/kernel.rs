@@ -22,7 +22,8 @@ pub fn wyvill(q: f64) -> f64 {
     if q >= 1.0 {
         return 0.0;
     }
-    1.0 + q * (-22.0 / 9.0 + q * (17.0 / 9.0 - q * (4.0 / 9.0)))
+    // near q = 1 rounding can take the polynomial a hair below zero; the field never is
+    (1.0 + q * (-22.0 / 9.0 + q * (17.0 / 9.0 - q * (4.0 / 9.0)))).max(0.0)
 }
 
 /// Kernel value and its derivative with respect to `q`: `(f(q), df/dq)`.
@@ -31,7 +32,7 @@ pub fn wyvill_dq(q: f64) -> (f64, f64) {
     if q >= 1.0 {
         return (0.0, 0.0);
     }
-    let f = 1.0 + q * (-22.0 / 9.0 + q * (17.0 / 9.0 - q * (4.0 / 9.0)));
+    let f = (1.0 + q * (-22.0 / 9.0 + q * (17.0 / 9.0 - q * (4.0 / 9.0)))).max(0.0);
     let df = -22.0 / 9.0 + q * (34.0 / 9.0 - q * (12.0 / 9.0));
     (f, df)
 }
@@ -76,6 +77,12 @@ mod tests {
         assert!(wyvill(1.0).abs() < 1e-15);
         assert!(wyvill_dq(1.0 - 1e-12).1.abs() < 1e-9);
         assert!((radius_at_level(80.0, 1.0, ISO) - 40.0).abs() < 1e-12);
+        // regression: rounding near q = 1 once made the field negative, and a seed there
+        // "invalid" with no dominating primitive
+        for k in 0..10_000 {
+            let q = 1.0 - k as f64 * 1e-17;
+            assert!(wyvill(q) >= 0.0 && wyvill_dq(q).0 >= 0.0, "q {q}");
+        }
     }
 
     #[test]

@@ -103,7 +103,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         let s = m.sample;
         let p = x + u * m.t;
         let mut f = 0u8;
-        let valid = !(s.dominant > s.own);
+        let valid = !(s.dominant > s.own && s.dominant_j != NONE);
         if valid {
             f |= flags::VALID;
         } else {

@@ -144,7 +144,10 @@ impl World {
         }
         let bodies = prims.len();
         let seeds = (0..bodies)
-            .flat_map(|i| std::iter::repeat_n(Seed { t: 0.5 * prims.radius[i], ..Default::default() }, n_seeds))
+            .flat_map(|i| {
+                let r = 0.5 * prims.radius[i];
+                std::iter::repeat_n(Seed { t: r, t0: r, t_eq: r, ..Default::default() }, n_seeds)
+            })
             .collect();
         let threads = if options.threads == 0 { rayon::current_num_threads() } else { options.threads };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| SceneError::Invalid {

@@ -89,55 +89,78 @@ pub fn run(b: &Budget, out: &Out) -> Result<Stability> {
     Ok(Stability { markdown: md, passed: passed + shipped_ok as usize, cases: cases.len() + 1, explicit_blowup: blowup, shipped_stable: shipped_ok })
 }
 
+/// The resting height of a blob on the floor and the linearised contact stiffness there,
+/// `k_eff = -dF/dy`, by central differences of the floor's reaction at prescribed heights.
+fn rest_and_stiffness(kc: f64) -> Result<(f64, f64)> {
+    let mut s = boxed(vec![Material::default_water()], vec![PrimitiveSpec::at(350.0, 40.0)], VolumeMode::Off);
+    s.contact.stiffness = kc;
+    let mut w = World::new(&s, WorldOptions::default())?;
+    for _ in 0..400 {
+        w.step();
+    }
+    let y = w.frame().primitives.pos[0].y;
+    let force = |w: &mut World, y: f64| -> f64 {
+        w.set_motion(0, glam::DVec2::new(350.0, y), glam::DVec2::ZERO);
+        w.relax();
+        w.frame().contacts.iter().map(|c| c.force.y).sum::<f64>()
+    };
+    let e = 1e-3;
+    let k = (force(&mut w, y - e) - force(&mut w, y + e)) / (2.0 * e);
+    Ok((y, k))
+}
+
 /// 3a: contact stiffness sweep across `omega h` from 0.1 to 10, plain explicit against shipped.
 fn stiffness(b: &Budget, out: &Out) -> Result<(String, Option<f64>, bool)> {
     let h = 1.0 / 60.0;
-    let values: [f64; 12] = [0.1, 0.3, 0.5, 1.0, 1.5, 1.8, 2.0, 2.2, 2.5, 3.0, 5.0, 10.0];
+    let count = if b.repeats <= 1 { 6 } else { 16 };
     let mut rows = Vec::new();
-    let mut table = String::from("| omega h | plain explicit: energy growth | verdict | shipped: energy growth | substeps | verdict |\n|---:|---:|---|---:|---:|---|\n");
+    let mut table = String::from("| k_c | omega h (measured) | omega h (bound) | plain explicit: amplitude growth | verdict | shipped: amplitude growth | substeps | verdict |\n|---:|---:|---:|---:|---|---:|---:|---|\n");
     let (mut plain_pts, mut shipped_pts) = (Vec::new(), Vec::new());
-    let mut blowup = None;
+    let mut blowup: Option<f64> = None;
     let mut shipped_ok = true;
-    for &wh in &values {
-        let kc = (wh / h).powi(2) / (4.0 * MAX_SLOPE);
+    for k in 0..count {
+        // k_c log-spaced so that the measured omega h spans about 0.1 to 10
+        let kc = 10f64.powf(1.5 + 6.0 * k as f64 / (count - 1) as f64);
+        let (y_rest, k_eff) = rest_and_stiffness(kc)?;
+        let wh = (k_eff.max(0.0) / 1.0).sqrt() * h;
+        let wh_bound = (4.0 * MAX_SLOPE * kc).sqrt() * h;
         let mut cells = Vec::new();
         for plain in [true, false] {
-            let mut s = boxed(vec![Material::default_water()], vec![PrimitiveSpec::at(350.0, 120.0)], VolumeMode::Off);
+            let mut s = boxed(vec![Material::default_water()], vec![PrimitiveSpec::at(350.0, y_rest + 0.5)], VolumeMode::Off);
             s.contact.stiffness = kc;
             s.contact.damping = 0.0;
             if plain {
                 s.substeps = Some(1);
             }
-            let e0 = 500.0 * 120.0;
-            let (mut emax, mut subs, mut n) = (0.0f64, 0u64, 0u64);
+            let (mut amp, mut subs, mut n) = (0.0f64, 0u64, 0u64);
             let (_, finite, escaped, _, _) = run_case(&s, b.stability_steps, |w| {
                 let f = w.frame();
-                let e = f.metrics.kinetic_energy + 500.0 * f.primitives.mass[0] * f.primitives.pos[0].y;
-                emax = emax.max(if e.is_finite() { e } else { f64::INFINITY });
+                let dy = (f.primitives.pos[0].y - y_rest).abs();
+                amp = amp.max(if dy.is_finite() { dy } else { f64::INFINITY });
                 subs += f.metrics.substeps as u64;
                 n += 1;
             })?;
-            let growth = emax / e0;
-            let stable = finite && escaped == 0 && growth < 1.5;
-            if plain && !stable && blowup.is_none() {
+            let growth = amp / 0.5;
+            let stable = finite && escaped == 0 && growth < 4.0;
+            if plain && !stable && blowup.is_none_or(|x| wh < x) {
                 blowup = Some(wh);
             }
             if !plain {
                 shipped_ok &= stable;
             }
             let substeps = subs as f64 / n.max(1) as f64;
-            rows.push(vec![num(wh), if plain { "plain".into() } else { "shipped".into() }, stable.to_string(), num(growth), substeps.to_string()]);
-            let g = growth.min(1e30);
+            rows.push(vec![num(kc), num(wh), num(wh_bound), if plain { "plain".into() } else { "shipped".into() }, stable.to_string(), num(growth), num(substeps)]);
+            let pt = (wh.max(1e-3).log10(), growth.min(1e30).max(1e-3).log10());
             if plain {
-                plain_pts.push((wh.log10(), g.max(1e-3).log10()));
+                plain_pts.push(pt);
             } else {
-                shipped_pts.push((wh.log10(), g.max(1e-3).log10()));
+                shipped_pts.push(pt);
             }
             cells.push((growth, substeps, stable));
         }
         writeln!(
             table,
-            "| {wh} | {:.3e} | {} | {:.3} | {:.1} | {} |",
+            "| {kc:.0} | {wh:.2} | {wh_bound:.2} | {:.3e} | {} | {:.2} | {:.1} | {} |",
             cells[0].0,
             if cells[0].2 { "stable" } else { "blows up" },
             cells[1].0,
@@ -145,29 +168,29 @@ fn stiffness(b: &Budget, out: &Out) -> Result<(String, Option<f64>, bool)> {
             if cells[1].2 { "stable" } else { "blows up" }
         )?;
     }
-    out.csv("stiffness.csv", "omega_h,integrator,stable,energy_growth,substeps_mean", &rows)?;
+    out.csv("stiffness.csv", "contact_stiffness,omega_h,omega_h_bound,integrator,stable,amplitude_growth,substeps_mean", &rows)?;
     out.png(
         "stability_stiffness.png",
         800,
         520,
         &[Panel {
-            title: "Contact stiffness sweep: energy growth against omega h".into(),
-            x_label: "log10 omega h (one 1/60 s step)".into(),
-            y_label: "log10 max energy / initial energy".into(),
-            x_range: (-1.1, 1.1),
-            y_range: (-0.5, 6.0),
+            title: "Contact stiffness sweep: oscillation growth against omega h".into(),
+            x_label: "log10 omega h (measured stiffness, one 1/60 s step)".into(),
+            y_label: "log10 largest amplitude / initial amplitude".into(),
+            x_range: (-1.2, 1.2),
+            y_range: (-0.5, 4.0),
             series: vec![
                 Series { label: "plain explicit (1 step per frame)".into(), points: plain_pts, dashed: false },
                 Series { label: "shipped (substeps from the bound)".into(), points: shipped_pts, dashed: false },
-                Series { label: "omega h = 2".into(), points: vec![(2f64.log10(), -0.5), (2f64.log10(), 6.0)], dashed: true },
+                Series { label: "omega h = 2".into(), points: vec![(2f64.log10(), -0.5), (2f64.log10(), 4.0)], dashed: true },
             ],
         }],
     )?;
     let md = format!(
-        "### 3a. Contact stiffness sweep\n\nA blob dropped from 120 onto the floor, contact damping off, the stiffness `k_c` set so that the bound `omega = sqrt(4 MAX_SLOPE k_c / m)` times the frame step h = 1/60 s runs from 0.1 to 10. Plain explicit integration (symplectic Euler, one step per frame) gains energy without bound from omega h = {} on ({} steps; energy growth above 1.5 counts as blowing up); the shipped integrator picks its substeps from the bound and stays stable over the whole range: {}.\n\n![stiffness](stability_stiffness.png)\n\n{table}\n",
-        blowup.map_or("(never)".to_string(), |x| format!("{x}")),
-        b.stability_steps,
-        if shipped_ok { "yes" } else { "NO" }
+        "### 3a. Contact stiffness sweep\n\nA blob resting on the floor, lifted by 0.5 and let go, contact damping off. For each contact stiffness `k_c` the linearised stiffness at rest `k_eff = -dF/dy` is measured by central differences of the floor's reaction, so omega = sqrt(k_eff / m); the bound the step uses, sqrt(4 MAX_SLOPE k_c / m), is listed beside it. Plain explicit integration (symplectic Euler, one step per frame) lets the oscillation grow without bound from omega h = {} on (the theory: 2); the shipped integrator, which takes its substeps from the bound, stays stable over the whole range: {}. ({} steps; an amplitude growing past 4 times the initial one counts as blowing up.)\n\n![stiffness](stability_stiffness.png)\n\n{table}\n",
+        blowup.map_or("(never)".to_string(), |x| format!("{x:.2}")),
+        if shipped_ok { "yes" } else { "NO" },
+        b.stability_steps
     );
     Ok((md, blowup, shipped_ok))
 }

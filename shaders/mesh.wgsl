@@ -7,6 +7,9 @@ struct Globals {
     world: vec2<f32>,   // box size (W, H)
     count: u32,         // primitives in the heat map's storage buffer
     linear_out: u32,    // 1: the target is sRGB, write linear colours
+    px_per_unit: f32,   // pixels per world unit
+    pad0: f32,
+    pad1: vec2<f32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;

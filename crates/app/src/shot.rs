@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use isoblob_render::{Offscreen, Overlays, View};
+use isoblob_sim::scene::VolumeMode;
 use isoblob_sim::{World, WorldOptions};
 
 /// Largest image side `--size` accepts.
@@ -24,6 +25,9 @@ pub struct ShotArgs {
     /// Seeds per primitive (8..=720), overriding the scene's.
     #[arg(long)]
     pub seeds: Option<u32>,
+    /// Volume preservation mode (off, paper, controlled), overriding the scene's.
+    #[arg(long, value_name = "MODE")]
+    pub volume: Option<String>,
     /// Overlays, comma-separated: seeds, axes, bulges, graph, heat (or all, none).
     #[arg(long, default_value = "none", value_name = "LIST")]
     pub overlays: String,
@@ -50,8 +54,18 @@ pub fn parse_size(s: &str) -> Result<[u32; 2]> {
 pub fn shot(args: &ShotArgs) -> Result<()> {
     let size = parse_size(&args.size)?;
     let overlays = Overlays::parse(&args.overlays).map_err(|e| anyhow::anyhow!("--overlays: {e}"))?;
+    let volume = match args.volume.as_deref() {
+        None => None,
+        Some(v) => Some(VolumeMode::parse(v).with_context(|| {
+            let names: Vec<&str> = VolumeMode::ALL.iter().map(|m| m.name()).collect();
+            format!("--volume `{v}`: expected one of {}", names.join(", "))
+        })?),
+    };
     let scene = isoblob_sim::embedded::resolve(&args.scene)?;
     let mut world = World::new(&scene, WorldOptions { seeds: args.seeds, ..Default::default() })?;
+    if let Some(mode) = volume {
+        world.set_volume_mode(mode);
+    }
     for _ in 0..args.steps {
         world.step();
     }
@@ -65,13 +79,15 @@ pub fn shot(args: &ShotArgs) -> Result<()> {
         .with_context(|| format!("{}: cannot write the PNG", args.out.display()))?;
     let info = off.adapter_info();
     println!(
-        "wrote {} ({}x{}, step {}, {} objects, {} primitives, {} triangles, adapter {} on {:?})",
+        "wrote {} ({}x{}, step {}, volume {}, {} objects, {} primitives ({} bulges), {} triangles, adapter {} on {:?})",
         args.out.display(),
         size[0],
         size[1],
         frame.step,
+        world.volume_mode().name(),
         frame.objects.len(),
         frame.primitives.len(),
+        frame.primitives.len() - frame.bodies,
         stats.indices / 3,
         info.name,
         info.backend

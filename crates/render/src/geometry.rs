@@ -1,5 +1,6 @@
-//! CPU tessellation of a frame (lyon): the box's inside, each object's boundary loops filled
-//! and outlined, the obstacles, then the overlays (see `overlays`), in drawing order.
+//! CPU tessellation of a frame (lyon), in drawing order: each object's boundary loops filled
+//! and outlined, the funnel segments, the overlays (see `overlays`), the letterbox bars and the
+//! box walls, which hide whatever reaches past the box, and last the seeds overlay.
 //!
 //! An object's loops (outer boundaries counter-clockwise, holes clockwise, as
 //! `isoblob_sim::boundary` builds them) are filled as one path with the non-zero rule, so holes
@@ -25,7 +26,7 @@ pub const OUTLINE_PX: f64 = 1.5;
 pub const OBSTACLE_PX: f64 = 5.0;
 /// Opacity of the fills when the heat map is drawn under them.
 const FILL_ALPHA_OVER_HEAT: f32 = 0.55;
-/// Curve flattening tolerance in pixels (round joins, circles).
+/// Curve flattening tolerance in pixels (circles, stroke joins).
 const TOLERANCE_PX: f64 = 0.1;
 
 /// Reusable tessellators and scratch space.
@@ -46,12 +47,15 @@ impl Tessellation {
     /// Appends the whole frame to `mesh` (which the caller cleared).
     pub fn build(&mut self, frame: &Frame, view: &View, lb: &Letterbox, mesh: &mut Mesh) {
         self.failures = 0;
-        if !view.overlays.heat {
-            mesh.rect(DVec2::ZERO, frame.size, mesh.color(palette::BACKGROUND, 1.0));
-        }
         self.objects(frame, lb, view.overlays.heat, mesh);
-        self.obstacles(frame, lb, mesh);
+        self.segments(frame, lb, mesh);
         crate::overlays::build(self, frame, &view.overlays, lb, mesh);
+        // Last, so that they hide whatever reaches past the box (overlay circles, say).
+        letterbox_bars(frame.size, view, lb, mesh);
+        walls(frame, lb, mesh);
+        if view.overlays.seeds {
+            crate::overlays::seeds(frame, lb, mesh);
+        }
     }
 
     /// Fills and outlines every object's loops; over the heat map (`heat`) the fills are
@@ -66,7 +70,7 @@ impl Tessellation {
         let width = lb.px(OUTLINE_PX);
         let stroke_opts = StrokeOptions::tolerance(lb.px(TOLERANCE_PX) as f32)
             .with_line_width(width as f32)
-            .with_line_join(LineJoin::Round);
+            .with_line_join(LineJoin::MiterClip);
         for obj in frame.objects {
             let first = self.order.partition_point(|&l| loops[l as usize].object < obj.id);
             let count = self.order[first..].iter().take_while(|&&l| loops[l as usize].object == obj.id).count();
@@ -102,16 +106,10 @@ impl Tessellation {
         }
     }
 
-    /// Box walls (bands just outside the box) and segments (thick lines with round ends).
-    fn obstacles(&mut self, frame: &Frame, lb: &Letterbox, mesh: &mut Mesh) {
+    /// Segments (the funnel): thick lines with round ends.
+    fn segments(&mut self, frame: &Frame, lb: &Letterbox, mesh: &mut Mesh) {
         let t = lb.px(OBSTACLE_PX);
         let color = mesh.color(palette::OBSTACLE, 1.0);
-        if let Some(w) = frame.obstacles.walls {
-            mesh.rect(DVec2::new(-t, -t), DVec2::new(w.x + t, 0.0), color);
-            mesh.rect(DVec2::new(-t, w.y), DVec2::new(w.x + t, w.y + t), color);
-            mesh.rect(DVec2::new(-t, 0.0), DVec2::new(0.0, w.y), color);
-            mesh.rect(DVec2::new(w.x, 0.0), DVec2::new(w.x + t, w.y), color);
-        }
         for s in &frame.obstacles.segments {
             mesh.line(s.a, s.b, t, color);
             self.disc(s.a, 0.5 * t, lb, color, mesh);
@@ -136,6 +134,29 @@ impl Tessellation {
             self.failures += 1;
         }
     }
+}
+
+/// The bars around the box, up to the target's edges (the target is cleared to the
+/// background colour, so the box itself costs no drawing).
+fn letterbox_bars(world: DVec2, view: &View, lb: &Letterbox, mesh: &mut Mesh) {
+    let lo = lb.to_world(DVec2::new(0.0, view.size_px[1] as f64));
+    let hi = lb.to_world(DVec2::new(view.size_px[0] as f64, 0.0));
+    let c = mesh.color(palette::LETTERBOX, 1.0);
+    mesh.rect(lo, DVec2::new(0.0, hi.y), c);
+    mesh.rect(DVec2::new(world.x, lo.y), hi, c);
+    mesh.rect(DVec2::new(0.0, lo.y), DVec2::new(world.x, 0.0), c);
+    mesh.rect(DVec2::new(0.0, world.y), DVec2::new(world.x, hi.y), c);
+}
+
+/// Box walls: bands just outside the box, so that they hide nothing inside it.
+fn walls(frame: &Frame, lb: &Letterbox, mesh: &mut Mesh) {
+    let Some(w) = frame.obstacles.walls else { return };
+    let t = lb.px(OBSTACLE_PX);
+    let color = mesh.color(palette::OBSTACLE, 1.0);
+    mesh.rect(DVec2::new(-t, -t), DVec2::new(w.x + t, 0.0), color);
+    mesh.rect(DVec2::new(-t, w.y), DVec2::new(w.x + t, w.y + t), color);
+    mesh.rect(DVec2::new(-t, 0.0), DVec2::new(0.0, w.y), color);
+    mesh.rect(DVec2::new(w.x, 0.0), DVec2::new(w.x + t, w.y), color);
 }
 
 /// Appends the path events of the closed polygon `pts` (nothing for fewer than 3 points).

@@ -43,7 +43,8 @@ fn create(device: &wgpu::Device, label: &str, usage: wgpu::BufferUsages, size: u
 
 /// The uniform block of `shaders/*.wgsl` (`struct Globals`): world to clip space
 /// `ndc = world * scale + offset`, the box size, the number of primitives in the heat map's
-/// storage buffer, and whether colours must be written in linear light (sRGB target).
+/// storage buffer, whether colours must be written in linear light (sRGB target), and the
+/// letterbox scale in pixels per world unit.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Globals {
@@ -52,6 +53,8 @@ pub struct Globals {
     pub world: [f32; 2],
     pub count: u32,
     pub linear_out: u32,
+    pub px_per_unit: f32,
+    pub _pad: [f32; 3],
 }
 
 /// The bind group layout of group 0 (the `Globals` uniform), shared by every pipeline.

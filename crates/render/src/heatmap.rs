@@ -1,4 +1,4 @@
-//! The field heat map: a pass over the box, drawn under the objects, whose fragment shader
+//! The field heat map: a triangle over the box, drawn under the objects, whose fragment shader
 //! (`shaders/heat.wgsl`) sums every primitive's Wyvill field (eq. [2]) from a storage buffer of
 //! `(x, y, R, s)`. It shows the sum over all primitives, which is each object's own field
 //! wherever objects do not overlap.
@@ -101,11 +101,11 @@ impl HeatMap {
         (self.scratch.len() as u32, grew)
     }
 
-    /// Draws the box's six vertices (group 0 must already be set).
+    /// Draws the triangle that covers the box (group 0 must already be set).
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(1, &self.bind_group, &[]);
-        pass.draw(0..6, 0..1);
+        pass.draw(0..3, 0..1);
     }
 }
 

@@ -5,17 +5,24 @@
 //! outlined (lyon), coloured by material with a shade per object id ([`palette`]); then the
 //! box walls and funnel segments, and the overlays the [`Overlays`] switch on. MSAA 4x.
 //!
-//! ```ignore
-//! let mut renderer = Renderer::new(&device, surface_format);
-//! renderer.prepare(&device, &queue, &world.frame(), &View::new([width, height]));
-//! renderer.render(&mut encoder, &surface_view);
+//! ```no_run
+//! use isoblob_render::{Renderer, View};
+//!
+//! // Once: a renderer for the surface's format. Each frame: prepare, then record the pass.
+//! fn draw(device: &wgpu::Device, queue: &wgpu::Queue, frame: &isoblob_sim::Frame, target: &wgpu::TextureView) {
+//!     let mut renderer = Renderer::new(device, wgpu::TextureFormat::Bgra8UnormSrgb);
+//!     renderer.prepare(device, queue, frame, &View::new([1400, 900]));
+//!     let mut encoder = device.create_command_encoder(&Default::default());
+//!     renderer.render(&mut encoder, target);
+//!     queue.submit([encoder.finish()]);
+//! }
 //! ```
 //! Headless: [`render_to_rgba`] or [`Offscreen`].
 
-pub mod geometry;
-pub mod gpu;
-pub mod heatmap;
-pub mod mesh;
+mod geometry;
+mod gpu;
+mod heatmap;
+mod mesh;
 pub mod offscreen;
 mod overlays;
 pub mod palette;

@@ -37,8 +37,14 @@ pub struct Offscreen {
 }
 
 impl Offscreen {
-    /// Opens the default adapter and a device on it.
+    /// Opens the default adapter and a device on it, for a 4x MSAA renderer.
     pub fn new() -> Result<Offscreen, RenderError> {
+        Offscreen::with_samples(crate::SAMPLES)
+    }
+
+    /// As [`Offscreen::new`], with `samples` MSAA samples per pixel (see
+    /// [`Renderer::with_samples`]).
+    pub fn with_samples(samples: u32) -> Result<Offscreen, RenderError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let options = wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
@@ -48,12 +54,13 @@ impl Offscreen {
         let info = adapter.get_info();
         let desc = wgpu::DeviceDescriptor {
             label: Some("isoblob offscreen"),
-            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            // All the adapter offers: the largest images, and the heat map where it can run.
+            required_limits: adapter.limits(),
             ..Default::default()
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&desc))
             .map_err(|e| RenderError::Device { adapter: info.name.clone(), reason: e.to_string() })?;
-        let renderer = Renderer::new(&device, OFFSCREEN_FORMAT);
+        let renderer = Renderer::with_samples(&device, OFFSCREEN_FORMAT, samples);
         Ok(Offscreen { device, queue, info, renderer })
     }
 

@@ -1,5 +1,5 @@
-//! Overlay geometry drawn over the objects: seed axes, influence-graph edges, bulge primitives
-//! and seeds (in that order, so seeds stay on top). The heat map is a separate pass (`heatmap`).
+//! Overlay geometry drawn over the objects: seed axes, influence-graph edges, bulge primitives,
+//! and (on top of everything) seeds. The heat map is a separate pass (`heatmap`).
 
 use glam::DVec2;
 use isoblob_sim::state::NONE;
@@ -13,7 +13,7 @@ use crate::view::{Letterbox, Overlays};
 /// Half side of a seed's square, in pixels.
 const SEED_HALF_PX: f64 = 1.75;
 
-/// Appends the overlays that `o` switches on.
+/// Appends the overlays that `o` switches on, except the seeds (see [`seeds`]).
 pub fn build(t: &mut Tessellation, frame: &Frame, o: &Overlays, lb: &Letterbox, mesh: &mut Mesh) {
     if o.axes {
         axes(frame, lb, mesh);
@@ -23,9 +23,6 @@ pub fn build(t: &mut Tessellation, frame: &Frame, o: &Overlays, lb: &Letterbox, 
     }
     if o.bulges {
         bulges(t, frame, lb, mesh);
-    }
-    if o.seeds {
-        seeds(frame, lb, mesh);
     }
 }
 
@@ -90,8 +87,9 @@ fn seed_color(valid: bool, squashed: bool) -> Rgb {
     }
 }
 
-/// A small square on every seed.
-fn seeds(frame: &Frame, lb: &Letterbox, mesh: &mut Mesh) {
+/// A small square on every seed: drawn after everything else, walls included, so that seeds
+/// clamped at a wall stay visible.
+pub fn seeds(frame: &Frame, lb: &Letterbox, mesh: &mut Mesh) {
     let half = lb.px(SEED_HALF_PX);
     for i in 0..frame.bodies {
         for (k, s) in frame.seeds_of(i).iter().enumerate() {

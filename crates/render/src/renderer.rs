@@ -2,7 +2,8 @@
 //!
 //! `prepare` tessellates the frame on the CPU and uploads it into buffers kept from frame to
 //! frame (they grow when too small and are never recreated otherwise); `render` records one
-//! render pass into a 4x multisampled texture of its own, resolved into the target.
+//! render pass into a 4x multisampled texture of its own, resolved into the target (or, for a
+//! renderer made with one sample, straight into the target).
 
 use std::time::Instant;
 
@@ -15,7 +16,7 @@ use crate::mesh::{Mesh, Vertex};
 use crate::palette;
 use crate::view::View;
 
-/// MSAA sample count.
+/// MSAA sample count of [`Renderer::new`].
 pub const SAMPLES: u32 = 4;
 
 /// What the last `prepare` did.
@@ -31,7 +32,8 @@ pub struct PrepareStats {
     pub cpu_ms: f64,
 }
 
-/// The multisampled colour target, kept while the target size stays the same.
+/// The multisampled colour target, kept while the target size stays the same (absent for a
+/// single-sample renderer, or before the first `prepare`).
 struct Msaa {
     view: wgpu::TextureView,
     size: [u32; 2],
@@ -40,6 +42,7 @@ struct Msaa {
 /// Draws frames into targets of one texture format.
 pub struct Renderer {
     format: wgpu::TextureFormat,
+    samples: u32,
     pipeline: wgpu::RenderPipeline,
     globals: wgpu::Buffer,
     globals_group: wgpu::BindGroup,
@@ -47,6 +50,8 @@ pub struct Renderer {
     indices: GrowBuffer,
     heat: Option<HeatMap>,
     msaa: Option<Msaa>,
+    /// Whether the last `prepare` left something to draw (a view of non-zero size).
+    prepared: bool,
     mesh: Mesh,
     tess: Tessellation,
     index_count: u32,
@@ -60,6 +65,13 @@ impl Renderer {
     /// colour format a surface or `Rgba8UnormSrgb` offers does). The heat map is available when
     /// the device can read a storage buffer in a fragment shader ([`Renderer::heat_supported`]).
     pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Renderer {
+        Renderer::with_samples(device, target_format, SAMPLES)
+    }
+
+    /// A renderer with `samples` MSAA samples per pixel (1 draws straight into the target with
+    /// no resolve, for software rasterisers where the resolve is the largest cost; otherwise a
+    /// count the format supports, 4 always being one).
+    pub fn with_samples(device: &wgpu::Device, target_format: wgpu::TextureFormat, samples: u32) -> Renderer {
         let layout = globals_layout(device);
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("isoblob globals"),
@@ -72,13 +84,14 @@ impl Renderer {
             layout: &layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
         });
-        let pipeline = mesh_pipeline(device, &layout, target_format);
-        let heat = HeatMap::supported(device).then(|| HeatMap::new(device, &layout, target_format, SAMPLES));
+        let pipeline = mesh_pipeline(device, &layout, target_format, samples);
+        let heat = HeatMap::supported(device).then(|| HeatMap::new(device, &layout, target_format, samples));
         let srgb = target_format.is_srgb();
         let mesh = Mesh::new(srgb);
-        let l = mesh.color(palette::LETTERBOX, 1.0);
+        let l = mesh.color(palette::BACKGROUND, 1.0);
         Renderer {
             format: target_format,
+            samples,
             pipeline,
             globals,
             globals_group,
@@ -86,6 +99,7 @@ impl Renderer {
             indices: GrowBuffer::new(device, "isoblob indices", wgpu::BufferUsages::INDEX, 1 << 16),
             heat,
             msaa: None,
+            prepared: false,
             mesh,
             tess: Tessellation::default(),
             index_count: 0,
@@ -98,6 +112,11 @@ impl Renderer {
     /// The target format this renderer draws into.
     pub fn format(&self) -> wgpu::TextureFormat {
         self.format
+    }
+
+    /// MSAA samples per pixel.
+    pub fn samples(&self) -> u32 {
+        self.samples
     }
 
     /// Whether the heat-map overlay can be drawn on this device (otherwise it is ignored).
@@ -117,11 +136,12 @@ impl Renderer {
         let [w, h] = view.size_px;
         self.index_count = 0;
         self.draw_heat = false;
-        if w == 0 || h == 0 {
+        self.prepared = w > 0 && h > 0;
+        if !self.prepared {
             return PrepareStats::default();
         }
-        if self.msaa.as_ref().is_none_or(|m| m.size != view.size_px) {
-            self.msaa = Some(msaa_target(device, self.format, view.size_px));
+        if self.samples > 1 && self.msaa.as_ref().is_none_or(|m| m.size != view.size_px) {
+            self.msaa = Some(msaa_target(device, self.format, self.samples, view.size_px));
             self.allocations += 1;
         }
         let lb = view.letterbox(frame.size);
@@ -146,6 +166,8 @@ impl Renderer {
             world: [frame.size.x as f32, frame.size.y as f32],
             count: heat_primitives,
             linear_out: self.format.is_srgb() as u32,
+            px_per_unit: s,
+            _pad: [0.0; 3],
         };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let b = &self.mesh.buffers;
@@ -164,14 +186,20 @@ impl Renderer {
     /// Records the pass that draws the last prepared frame into `target` (a view of the
     /// renderer's format and of the prepared size), clearing it first.
     pub fn render(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
-        let Some(msaa) = &self.msaa else { return };
+        if !self.prepared {
+            return;
+        }
+        let (view, resolve_target, store) = match &self.msaa {
+            Some(m) => (&m.view, Some(target), wgpu::StoreOp::Discard),
+            _ => (target, None, wgpu::StoreOp::Store),
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("isoblob frame"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &msaa.view,
+                view,
                 depth_slice: None,
-                resolve_target: Some(target),
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(self.clear), store: wgpu::StoreOp::Discard },
+                resolve_target,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(self.clear), store },
             })],
             depth_stencil_attachment: None,
             timestamp_writes: None,
@@ -191,12 +219,12 @@ impl Renderer {
     }
 }
 
-fn msaa_target(device: &wgpu::Device, format: wgpu::TextureFormat, size: [u32; 2]) -> Msaa {
+fn msaa_target(device: &wgpu::Device, format: wgpu::TextureFormat, samples: u32, size: [u32; 2]) -> Msaa {
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("isoblob msaa"),
         size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
         mip_level_count: 1,
-        sample_count: SAMPLES,
+        sample_count: samples,
         dimension: wgpu::TextureDimension::D2,
         format,
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
@@ -205,7 +233,7 @@ fn msaa_target(device: &wgpu::Device, format: wgpu::TextureFormat, size: [u32; 2
     Msaa { view: texture.create_view(&Default::default()), size }
 }
 
-fn mesh_pipeline(device: &wgpu::Device, globals: &wgpu::BindGroupLayout, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
+fn mesh_pipeline(device: &wgpu::Device, globals: &wgpu::BindGroupLayout, format: wgpu::TextureFormat, samples: u32) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("mesh.wgsl"),
         source: wgpu::ShaderSource::Wgsl(include_str!("../../../shaders/mesh.wgsl").into()),
@@ -230,7 +258,7 @@ fn mesh_pipeline(device: &wgpu::Device, globals: &wgpu::BindGroupLayout, format:
         },
         primitive: wgpu::PrimitiveState::default(),
         depth_stencil: None,
-        multisample: wgpu::MultisampleState { count: SAMPLES, ..Default::default() },
+        multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
         fragment: Some(wgpu::FragmentState {
             module: &module,
             entry_point: Some("fs_main"),

@@ -6,6 +6,8 @@
 //! kernel) within 3%, the background flooded from the box's corner must not get inside the
 //! surface (the outline is closed), and no background pixel may lie inside it.
 
+use std::io::Write;
+
 use glam::DVec2;
 use image::RgbaImage;
 use isoblob_render::palette::{self, Rgb};
@@ -16,7 +18,11 @@ use isoblob_sim::{Frame, Material, PrimitiveSpec, Scene, World, WorldOptions, IS
 /// The offscreen renderer, or `None` (after a SKIP notice) when no adapter is found and none is
 /// required.
 fn offscreen(test: &str) -> Option<Offscreen> {
-    match Offscreen::new() {
+    offscreen_with(test, isoblob_render::SAMPLES)
+}
+
+fn offscreen_with(test: &str, samples: u32) -> Option<Offscreen> {
+    match Offscreen::with_samples(samples) {
         Ok(o) => {
             let i = o.adapter_info();
             eprintln!("{test}: rendering on {} ({:?}, {:?})", i.name, i.backend, i.device_type);
@@ -26,7 +32,9 @@ fn offscreen(test: &str) -> Option<Offscreen> {
             panic!("{test}: ISOBLOB_REQUIRE_ADAPTER=1 but {e}")
         }
         Err(e) => {
-            eprintln!("SKIP {test}: {e} (set ISOBLOB_REQUIRE_ADAPTER=1 to make this a failure)");
+            // Straight to the stderr handle, which the test harness does not capture, so the
+            // notice shows even when the test passes.
+            let _ = writeln!(std::io::stderr(), "SKIP {test}: {e} (set ISOBLOB_REQUIRE_ADAPTER=1 to make this a failure)");
             None
         }
     }
@@ -217,27 +225,31 @@ fn drop_blob_resting_on_the_floor_is_drawn_as_its_surface() {
     }
 }
 
-#[test]
-fn blended_pair_is_drawn_as_one_surface() {
-    let Some(mut off) = offscreen("blended_pair") else { return };
-    let scene = Scene {
+fn blended_pair_scene() -> Scene {
+    Scene {
         name: "blended-pair".into(),
         gravity: (0.0, 0.0),
         materials: vec![Material::default_water()],
         primitives: vec![PrimitiveSpec::at(320.0, 350.0), PrimitiveSpec::at(380.0, 350.0)],
         ..Scene::default()
-    };
-    let w = world(&scene, 5);
+    }
+}
+
+fn blended_pair(samples: u32) {
+    let name = format!("blended pair, {samples}x MSAA");
+    let Some(mut off) = offscreen_with(&name, samples) else { return };
+    assert_eq!(off.renderer().samples(), samples);
+    let w = world(&blended_pair_scene(), 5);
     let frame = w.frame();
     assert_eq!(frame.objects.len(), 1, "two primitives 60 apart blend into one object");
     // A wide target: the world is letterboxed, scale 788 / 700.
     let view = View::new([1000, 800]);
     let lb = view.letterbox(frame.size);
     let (img, stats) = off.render(&frame, &view).unwrap();
-    dump("blended-pair", &img);
+    dump(&format!("blended-pair-{samples}x"), &img);
     assert_eq!(stats.failures, 0);
     let c = check(&img, &frame, &lb, frame.objects[0].id);
-    assert_object_drawn("blended pair", &c);
+    assert_object_drawn(&name, &c);
     // The bars left and right of the box are the letterbox colour.
     let bar = palette::LETTERBOX.map(|v| (v * 255.0).round() as i32);
     let p = img.get_pixel(5, 400).0;
@@ -245,18 +257,40 @@ fn blended_pair_is_drawn_as_one_surface() {
 }
 
 #[test]
+fn blended_pair_is_drawn_as_one_surface() {
+    blended_pair(4);
+}
+
+#[test]
+fn blended_pair_single_sample_is_drawn_as_one_surface() {
+    blended_pair(1);
+}
+
+#[test]
 fn buffers_are_reused_between_frames() {
     let Some(mut off) = offscreen("buffers_reused") else { return };
-    let scene = isoblob_sim::embedded::resolve("funnel-18-medium").unwrap();
-    let mut w = world(&scene, 1);
-    let view = View { overlays: Overlays::parse("all").unwrap(), ..View::new([400, 300]) };
-    off.render(&w.frame(), &view).unwrap();
-    let after_first = off.renderer().allocations();
-    for _ in 0..5 {
-        w.step();
+    let scene = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
+    let mut w = world(&scene, 200);
+    for (overlays, label) in [(Overlays::default(), "default overlays"), (Overlays::parse("all").unwrap(), "all overlays")] {
+        let view = View { overlays, ..View::new([1400, 900]) };
         off.render(&w.frame(), &view).unwrap();
+        let after_first = off.renderer().allocations();
+        let (mut cpu, mut wall) = (Vec::new(), Vec::new());
+        for _ in 0..10 {
+            w.step();
+            let t = std::time::Instant::now();
+            let (_, stats) = off.render(&w.frame(), &view).unwrap();
+            wall.push(t.elapsed().as_secs_f64() * 1e3);
+            cpu.push(stats.cpu_ms);
+        }
+        assert_eq!(off.renderer().allocations(), after_first, "{label}: no buffer was recreated");
+        cpu.sort_by(f64::total_cmp);
+        wall.sort_by(f64::total_cmp);
+        eprintln!(
+            "funnel-36-high 1400x900, {label}: prepare (CPU geometry + uploads) median {:.3} ms, max {:.3} ms; whole offscreen frame with read-back median {:.1} ms",
+            cpu[5], cpu[9], wall[5]
+        );
     }
-    assert_eq!(off.renderer().allocations(), after_first, "no buffer was recreated");
 }
 
 #[test]

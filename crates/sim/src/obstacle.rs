@@ -136,38 +136,61 @@ impl Obstacles {
         best
     }
 
-    /// Moves a centre travelling from `from` to `to` so that it crosses no obstacle: returns the
-    /// allowed end point and the normal of the obstacle it was stopped by, if any.
-    pub fn sweep(&self, from: DVec2, to: DVec2, margin: f64) -> (DVec2, Option<DVec2>) {
+    /// Moves a centre travelling from `from` to `to` so that it crosses no obstacle and keeps at
+    /// least `clearance` from every segment (a centre on a thin wall would see it on both sides):
+    /// returns the allowed end point, and removes from `vel` its component into every obstacle
+    /// that stopped it (so a pinned centre does not gather speed).
+    pub fn sweep(&self, from: DVec2, to: DVec2, clearance: f64, vel: &mut DVec2) -> DVec2 {
         let mut end = to;
-        let mut hit_normal = None;
         let d = to - from;
         let len = d.length();
+        let stop_into = |n: DVec2, vel: &mut DVec2| *vel -= n * vel.dot(n).min(0.0);
         if len > 0.0 {
             let u = d / len;
+            let mut hit: Option<(f64, DVec2)> = None;
             for s in &self.segments {
                 if let Some((t, n)) = ray_segment(from, u, s.a, s.b) {
-                    if t < len + margin {
-                        let stop = (t - margin).max(0.0);
-                        if stop < (end - from).length() {
-                            end = from + u * stop;
-                            hit_normal = Some(n);
-                        }
+                    if t < len + clearance && hit.is_none_or(|h| t < h.0) {
+                        hit = Some((t, n));
                     }
                 }
             }
+            if let Some((t, n)) = hit {
+                end = from + u * (t - clearance).max(0.0);
+                stop_into(n, vel);
+                // whatever of the motion went into the wall is gone too
+                *vel -= u * vel.dot(u).max(0.0) * (1.0 - (t - clearance).max(0.0) / len);
+            }
+        }
+        for s in &self.segments {
+            let e = s.b - s.a;
+            let k = ((end - s.a).dot(e) / e.length_squared()).clamp(0.0, 1.0);
+            let closest = s.a + e * k;
+            let off = end - closest;
+            let dist = off.length();
+            if dist < clearance {
+                let n = if dist > 1e-12 {
+                    off / dist
+                } else {
+                    let side = e.perp().normalize();
+                    if side.dot(from - s.a) >= 0.0 { side } else { -side }
+                };
+                end = closest + n * clearance;
+                stop_into(n, vel);
+            }
         }
         if let Some(w) = self.walls {
-            let c = end.clamp(DVec2::splat(margin), w - DVec2::splat(margin));
+            let m = DVec2::splat(clearance.min(0.5 * w.min_element()));
+            let c = end.clamp(m, w - m);
             if c.x != end.x {
-                hit_normal = Some(if end.x < margin { DVec2::X } else { DVec2::NEG_X });
+                stop_into(if end.x < m.x { DVec2::X } else { DVec2::NEG_X }, vel);
             }
             if c.y != end.y {
-                hit_normal = Some(if end.y < margin { DVec2::Y } else { DVec2::NEG_Y });
+                stop_into(if end.y < m.y { DVec2::Y } else { DVec2::NEG_Y }, vel);
             }
             end = c;
         }
-        (end, hit_normal)
+        end
     }
 }
 
@@ -216,8 +239,19 @@ mod tests {
     #[test]
     fn sweep_stops_a_centre_at_a_wall() {
         let o = Obstacles::from_specs(&[ObstacleSpec::Segment((0.0, 100.0), (200.0, 100.0))], DVec2::splat(700.0));
-        let (end, n) = o.sweep(DVec2::new(50.0, 150.0), DVec2::new(50.0, -500.0), 0.5);
+        let mut v = DVec2::new(10.0, -650.0);
+        let end = o.sweep(DVec2::new(50.0, 150.0), DVec2::new(50.0, -500.0), 0.5, &mut v);
         assert!((end.y - 100.5).abs() < 1e-9, "{end}");
-        assert_eq!(n.unwrap(), DVec2::Y);
+        assert_eq!(v, DVec2::new(10.0, 0.0));
+        // a centre sliding onto a wall's end is pushed clear of it, and stops gathering speed
+        let mut v = DVec2::new(-100.0, 0.0);
+        let end = o.sweep(DVec2::new(210.0, 100.0), DVec2::new(203.0, 100.0), 4.0, &mut v);
+        assert!((end - DVec2::new(204.0, 100.0)).length() < 1e-9, "{end}");
+        assert_eq!(v, DVec2::ZERO);
+        // pinned in a corner of the box: both components into the walls go
+        let o = Obstacles::from_specs(&[ObstacleSpec::Box], DVec2::splat(700.0));
+        let mut v = DVec2::new(-5.0, -7.0);
+        let end = o.sweep(DVec2::new(0.5, 0.5), DVec2::new(-1.0, -1.0), 0.5, &mut v);
+        assert_eq!((end, v), (DVec2::splat(0.5), DVec2::ZERO));
     }
 }

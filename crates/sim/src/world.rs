@@ -54,6 +54,9 @@ use crate::volume::{bulge_position, find_sites, paper_strength, Controller, Site
 use crate::scene_file::{validate, SceneError};
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 
+/// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
+pub const CLEARANCE: f64 = 0.05;
+
 /// Options that are not part of a scene.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WorldOptions {
@@ -649,11 +652,7 @@ impl World {
             let from = self.prims.pos[i];
             let mut to = from + v * h;
             if sweep {
-                let (end, normal) = self.obstacles.sweep(from, to, 1e-6 * self.prims.radius[i]);
-                if let Some(n) = normal {
-                    v -= n * v.dot(n).min(0.0);
-                }
-                to = end;
+                to = self.obstacles.sweep(from, to, CLEARANCE * self.prims.radius[i], &mut v);
             }
             self.prims.vel[i] = v;
             self.prims.pos[i] = to;

@@ -6,6 +6,7 @@
 pub mod area;
 pub mod boundary;
 pub mod cohesion;
+pub mod core;
 pub mod embedded;
 pub mod experiment;
 pub mod export;

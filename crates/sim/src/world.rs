@@ -28,7 +28,7 @@
 //!   pushes with `k_c |grad F| delta w`, `|grad F| <= MAX_SLOPE / R`, the contact length is at most
 //!   the diameter `R`, and both objects' seeds push the reduced mass `m/2`), and cohesion adds
 //!   `6 (1 + CORE_STIFFNESS) k_coh` (six neighbours in a packed object) to primitives of objects
-//!   with several of them;
+//!   with several of them, and the contact core (see `core`) its `k / m` where it is engaged;
 //! - `n_damp = ceil(h max_i (k_c lambda L_i + 6 c_coh) / m_i)`, `L_i` the contact load
 //!   `sum (-c) w` of the last substep (explicit damping is stable for `h c / m < 2`; this keeps 1);
 //! - `n_cfl = ceil(h v_max / (solver.cfl r_min))`: no centre moves more than a quarter of its
@@ -88,6 +88,8 @@ pub struct World {
     outs: Vec<PrimOut>,
     forces: Vec<DVec2>,
     displacement: Vec<DVec2>,
+    /// Largest `k / m` of the contact-core pairs each primitive is in (last substep).
+    core_rate: Vec<f64>,
     uf: UnionFind,
     next_object: u32,
     objects: Vec<ObjectInfo>,
@@ -179,6 +181,7 @@ impl World {
             outs: vec![PrimOut::default(); bodies],
             forces: vec![DVec2::ZERO; bodies],
             displacement: vec![DVec2::ZERO; bodies],
+            core_rate: vec![0.0; bodies],
             uf: UnionFind::default(),
             objects: Vec::new(),
             contacts: Vec::new(),
@@ -378,7 +381,7 @@ impl World {
                 let m = self.prims.mass[i];
                 let multi = o.bodies.len() > 1;
                 let k = k_contact + if multi { 6.0 * (1.0 + CORE_STIFFNESS) * mat.cohesion.stiffness } else { 0.0 };
-                rate2 = rate2.max(k / m);
+                rate2 = rate2.max(k / m + self.core_rate[i]);
                 let c = kc * lambda * self.outs[i].load + if multi { 6.0 * mat.cohesion.damping } else { 0.0 };
                 damp = damp.max(c / m);
                 r_min = r_min.min(0.5 * self.prims.radius[i]);
@@ -638,6 +641,11 @@ impl World {
             }
         }
         m.phase_ms.forces += ms(t);
+        if self.objects.len() > 1 {
+            let t = Instant::now();
+            crate::core::add_core(&self.prims, self.bodies, &self.nbrs, self.contact.stiffness, &mut self.forces, &mut self.core_rate);
+            m.phase_ms.forces += ms(t);
+        }
         if self.objects.iter().any(|o| o.bodies.len() > 1) {
             let t = Instant::now();
             add_cohesion(&self.prims, self.bodies, &self.nbrs, &self.materials, &mut self.forces);

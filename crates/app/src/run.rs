@@ -5,13 +5,13 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use isoblob_sim::export::ExportedState;
 use isoblob_sim::{World, WorldOptions};
 use serde::Serialize;
 
 #[derive(Args)]
 pub struct RunArgs {
-    /// An embedded scene name (see `isoblob scenes`) or a path to a .ron scene file.
+    /// An embedded scene name (see `isoblob scenes`), a path to a .ron scene file, or a .json
+    /// state file (written by --export-state or the app's Save) to continue from.
     pub scene: String,
     /// Steps (frames of the scene's dt) to run.
     #[arg(long, default_value_t = 600)]
@@ -60,18 +60,6 @@ struct Summary {
 const CSV_HEADER: &str = "step,substeps,step_ms,neighbours_ms,migrate_ms,forces_ms,cohesion_ms,influence_ms,integrate_ms,boundary_ms,volume_ms,field_evals,evals_per_seed_mean,evals_per_seed_max,objects,contacts,squashed_seeds,fusions,splits,kinetic_energy,area_total,bulges,area_error_max";
 
 pub fn run(args: &RunArgs) -> Result<()> {
-    let mut scene = isoblob_sim::embedded::resolve(&args.scene)?;
-    if scene.name.is_empty() {
-        scene.name = args.scene.clone();
-    }
-    if let Some(n) = args.seeds {
-        if !isoblob_sim::scene::SEEDS_RANGE.contains(&n) {
-            anyhow::bail!("{}: --seeds: {n} is out of range: allowed {:?}", args.scene, isoblob_sim::scene::SEEDS_RANGE);
-        }
-    }
-    if let Some(v) = args.volume {
-        scene.volume.mode = v.into();
-    }
     for (flag, p) in [("--export-state", &args.export_state), ("--metrics", &args.metrics)] {
         let Some(p) = p else { continue };
         let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
@@ -79,7 +67,28 @@ pub fn run(args: &RunArgs) -> Result<()> {
             anyhow::bail!("{flag} {}: the directory {} does not exist", p.display(), dir.display());
         }
     }
-    let mut world = World::new(&scene, WorldOptions { threads: args.threads, seeds: args.seeds })?;
+    if let Some(n) = args.seeds {
+        if !isoblob_sim::scene::SEEDS_RANGE.contains(&n) {
+            anyhow::bail!("{}: --seeds: {n} is out of range: allowed {:?}", args.scene, isoblob_sim::scene::SEEDS_RANGE);
+        }
+    }
+    let options = WorldOptions { threads: args.threads, seeds: args.seeds };
+    let mut world = if args.scene.ends_with(".json") {
+        isoblob_sim::state_file::load_state_file_with(std::path::Path::new(&args.scene), options)?
+    } else {
+        let mut scene = isoblob_sim::embedded::resolve(&args.scene)?;
+        if scene.name.is_empty() {
+            scene.name = args.scene.clone();
+        }
+        if let Some(v) = args.volume {
+            scene.volume.mode = v.into();
+        }
+        World::new(&scene, options)?
+    };
+    if let Some(v) = args.volume {
+        world.set_volume_mode(v.into());
+    }
+    let scene_name = if world.scene().name.is_empty() { args.scene.clone() } else { world.scene().name.clone() };
     let mut csv = match &args.metrics {
         Some(p) => {
             let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create the metrics file", p.display()))?;
@@ -120,7 +129,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let frame = world.frame();
     let bulges = frame.primitives.len() - frame.bodies;
     let summary = Summary {
-        scene: if scene.name.is_empty() { args.scene.clone() } else { scene.name.clone() },
+        scene: scene_name,
         steps: args.steps,
         primitives: frame.bodies,
         bulges,
@@ -139,13 +148,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
         state_hash: format!("{:016x}", world.state_hash()),
     };
     if let Some(p) = &args.export_state {
-        let mut state = ExportedState::of(&world);
+        let mut state = world.save_state();
         // the exported area is the reference quadrature's
         for o in &mut state.objects {
             o.area = isoblob_sim::area::reference_area(&world.frame(), o.id);
         }
-        let text = serde_json::to_string_pretty(&state)?;
-        std::fs::write(p, text).with_context(|| format!("{}: cannot write the state file", p.display()))?;
+        isoblob_sim::state_file::save_state_file(p, &state).with_context(|| format!("{}: cannot write the state file", p.display()))?;
     }
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);

@@ -372,3 +372,32 @@ fn threads_do_not_change_hash() {
     let four = state_hash(&["run", "funnel-18-high", "--steps", "100", "--threads", "4", "--json"]);
     assert_eq!(one, four, "--threads 1 and --threads 4 must give the same state");
 }
+
+/// `run SCENE --steps 200` and `run SCENE --steps 100 --export-state s.json` then
+/// `run s.json --steps 100` end on the same state hash.
+#[test]
+fn exported_state_continues_exactly() {
+    let dir = std::env::temp_dir().join(format!("isoblob-cli-continue-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let state = dir.join("s.json");
+    let hash = |out: &Output| -> String {
+        let stdout = text(&out.stdout);
+        let v: serde_json::Value = serde_json::from_str(stdout.lines().last().expect("a JSON line")).expect("JSON");
+        v["state_hash"].as_str().expect("state_hash").to_string()
+    };
+    for (scene, extra) in [("drop-blob", vec![]), ("funnel-18-high", vec!["--volume", "controlled"])] {
+        let mut a = vec!["run", scene, "--steps", "200", "--json"];
+        a.extend(&extra);
+        let straight = hash(&run_ok(&a));
+        let mut b = vec!["run", scene, "--steps", "100", "--json", "--export-state", state.to_str().unwrap()];
+        b.extend(&extra);
+        run_ok(&b);
+        let resumed = hash(&run_ok(&["run", state.to_str().unwrap(), "--steps", "100", "--json"]));
+        assert_eq!(straight, resumed, "{scene}");
+    }
+    // a state file that is not one
+    std::fs::write(&state, "{\"format\": 3}").unwrap();
+    let out = isoblob(&["run", state.to_str().unwrap()]);
+    assert_bad_input(&out, &["s.json"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -9,7 +9,6 @@ pub mod cohesion;
 pub mod core;
 pub mod embedded;
 pub mod experiment;
-pub mod export;
 pub mod field;
 pub mod frame;
 pub mod grid;
@@ -23,6 +22,7 @@ pub mod root;
 pub mod scene;
 pub mod scene_file;
 pub mod state;
+pub mod state_file;
 pub mod volume;
 pub mod world;
 

@@ -68,52 +68,52 @@ pub struct WorldOptions {
 
 /// A running simulation.
 pub struct World {
-    scene: Scene,
-    materials: Vec<Material>,
-    blend: BlendTable,
-    fusion_possible: bool,
-    prims: Primitives,
-    bodies: usize,
-    seeds: Vec<Seed>,
-    n_seeds: usize,
-    axes: Vec<DVec2>,
-    obstacles: Obstacles,
-    size: DVec2,
-    gravity: DVec2,
-    dt: f64,
-    contact: ContactParams,
-    solver: SolverParams,
-    grid: Grid,
-    nbrs: Neighbours,
-    outs: Vec<PrimOut>,
-    forces: Vec<DVec2>,
-    displacement: Vec<DVec2>,
+    pub(crate) scene: Scene,
+    pub(crate) materials: Vec<Material>,
+    pub(crate) blend: BlendTable,
+    pub(crate) fusion_possible: bool,
+    pub(crate) prims: Primitives,
+    pub(crate) bodies: usize,
+    pub(crate) seeds: Vec<Seed>,
+    pub(crate) n_seeds: usize,
+    pub(crate) axes: Vec<DVec2>,
+    pub(crate) obstacles: Obstacles,
+    pub(crate) size: DVec2,
+    pub(crate) gravity: DVec2,
+    pub(crate) dt: f64,
+    pub(crate) contact: ContactParams,
+    pub(crate) solver: SolverParams,
+    pub(crate) grid: Grid,
+    pub(crate) nbrs: Neighbours,
+    pub(crate) outs: Vec<PrimOut>,
+    pub(crate) forces: Vec<DVec2>,
+    pub(crate) displacement: Vec<DVec2>,
     /// Largest `k / m` of the contact-core pairs each primitive is in (last substep).
-    core_rate: Vec<f64>,
-    uf: UnionFind,
-    next_object: u32,
-    objects: Vec<ObjectInfo>,
-    contacts: Vec<Contact>,
-    boundaries: Boundaries,
-    metrics: StepMetrics,
-    step: u64,
-    time: f64,
-    pool: rayon::ThreadPool,
-    threads: usize,
-    volume: VolumeParams,
-    mode: VolumeMode,
+    pub(crate) core_rate: Vec<f64>,
+    pub(crate) uf: UnionFind,
+    pub(crate) next_object: u32,
+    pub(crate) objects: Vec<ObjectInfo>,
+    pub(crate) contacts: Vec<Contact>,
+    pub(crate) boundaries: Boundaries,
+    pub(crate) metrics: StepMetrics,
+    pub(crate) step: u64,
+    pub(crate) time: f64,
+    pub(crate) pool: rayon::ThreadPool,
+    pub(crate) threads: usize,
+    pub(crate) volume: VolumeParams,
+    pub(crate) mode: VolumeMode,
     /// Fade of each mode's bulges, 0..1 (a switch ramps them over `volume.fade_time`).
-    fade_paper: f64,
-    fade_controlled: f64,
+    pub(crate) fade_paper: f64,
+    pub(crate) fade_controlled: f64,
     /// Rest area share of each body primitive.
-    rest_share: Vec<f64>,
-    controllers: BTreeMap<u32, Controller>,
-    sites: Vec<Site>,
-    site_scratch: Vec<(f64, f64, usize, usize)>,
+    pub(crate) rest_share: Vec<f64>,
+    pub(crate) controllers: BTreeMap<u32, Controller>,
+    pub(crate) sites: Vec<Site>,
+    pub(crate) site_scratch: Vec<(f64, f64, usize, usize)>,
     /// For each bulge (index - bodies): its site and its paper-mode strength.
-    bulge_sites: Vec<(Site, f64)>,
-    affected: Vec<bool>,
-    area_scratch: Boundaries,
+    pub(crate) bulge_sites: Vec<(Site, f64)>,
+    pub(crate) affected: Vec<bool>,
+    pub(crate) area_scratch: Boundaries,
 }
 
 impl World {
@@ -127,10 +127,6 @@ impl World {
         validate(&scene, &origin)?;
         let materials = if scene.materials.is_empty() { vec![Material::default_water()] } else { scene.materials.clone() };
         let index_of = |name: &str| materials.iter().position(|m| m.name == name).expect("validated") as u16;
-        let pairs: Vec<_> = scene.rules.iter().map(|r| (index_of(&r.a) as usize, index_of(&r.b) as usize, r.blend)).collect();
-        let blend = BlendTable::new(&materials, &pairs);
-        let size = DVec2::new(scene.size.0, scene.size.1);
-        let n_seeds = scene.seeds as usize;
         let mut prims = Primitives::default();
         for (k, p) in scene.primitives.iter().enumerate() {
             let material = p.material.as_deref().map_or(0, index_of);
@@ -147,6 +143,7 @@ impl World {
                 bulge_of: NONE,
             });
         }
+        let n_seeds = scene.seeds as usize;
         let bodies = prims.len();
         let seeds = (0..bodies)
             .flat_map(|i| {
@@ -154,13 +151,43 @@ impl World {
                 std::iter::repeat_n(Seed { t: r, t0: r, t_eq: r, ..Default::default() }, n_seeds)
             })
             .collect();
+        let mut w = World::assemble(scene, &origin, prims, bodies, seeds, options)?;
+        // Settle the seeds and the initial objects (overlapping blendable primitives fuse)
+        // without moving anything.
+        for _ in 0..8 {
+            let before = w.prims.object.clone();
+            let mut m = StepMetrics::default();
+            w.surface(false, &mut m);
+            if w.prims.object == before {
+                break;
+            }
+        }
+        w.init_rest_shares();
+        let mut m = StepMetrics::default();
+        if w.volume_active() {
+            w.surface(true, &mut m);
+        }
+        w.finish_step(&mut m, Instant::now());
+        w.metrics = m;
+        Ok(w)
+    }
+
+    /// Builds the world's structures around given primitives and seeds (bodies first), from a
+    /// checked scene; nothing is stepped.
+    pub(crate) fn assemble(scene: Scene, origin: &str, prims: Primitives, bodies: usize, seeds: Vec<Seed>, options: WorldOptions) -> Result<World, SceneError> {
+        let materials = if scene.materials.is_empty() { vec![Material::default_water()] } else { scene.materials.clone() };
+        let index_of = |name: &str| materials.iter().position(|m| m.name == name).expect("validated") as u16;
+        let pairs: Vec<_> = scene.rules.iter().map(|r| (index_of(&r.a) as usize, index_of(&r.b) as usize, r.blend)).collect();
+        let blend = BlendTable::new(&materials, &pairs);
+        let size = DVec2::new(scene.size.0, scene.size.1);
+        let n_seeds = scene.seeds as usize;
         let threads = if options.threads == 0 { rayon::current_num_threads() } else { options.threads };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| SceneError::Invalid {
-            origin: origin.clone(),
+            origin: origin.to_string(),
             field: "threads".into(),
             msg: format!("cannot start {threads} worker threads: {e}"),
         })?;
-        let mut w = World {
+        let w = World {
             obstacles: Obstacles::from_specs(&scene.obstacles, size),
             gravity: DVec2::new(scene.gravity.0, scene.gravity.1),
             dt: scene.dt,
@@ -169,7 +196,7 @@ impl World {
             fusion_possible: blend.any_fusion(),
             materials,
             blend,
-            next_object: bodies as u32,
+            next_object: prims.len() as u32,
             prims,
             bodies,
             seeds,
@@ -204,24 +231,15 @@ impl World {
             area_scratch: Boundaries::default(),
             scene,
         };
-        // Settle the seeds and the initial objects (overlapping blendable primitives fuse)
-        // without moving anything.
-        for _ in 0..8 {
-            let before = w.prims.object.clone();
-            let mut m = StepMetrics::default();
-            w.surface(false, &mut m);
-            if w.prims.object == before {
-                break;
-            }
-        }
-        w.init_rest_shares();
-        let mut m = StepMetrics::default();
-        if w.volume_active() {
-            w.surface(true, &mut m);
-        }
-        w.finish_step(&mut m, Instant::now());
-        w.metrics = m;
         Ok(w)
+    }
+
+    /// Rebuilds the frame's derived data (objects, loops, contacts, metrics) from the state,
+    /// without changing the state.
+    pub(crate) fn refresh_frame(&mut self) {
+        let mut m = StepMetrics { step: self.step, ..Default::default() };
+        self.finish_step(&mut m, Instant::now());
+        self.metrics = m;
     }
 
     /// Advances one step (one frame of `dt`) and returns its metrics.

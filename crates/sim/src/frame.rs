@@ -79,6 +79,8 @@ pub struct StepMetrics {
     pub bulges: usize,
     /// Largest `|area / rest area - 1|` over the objects, from the seed estimate.
     pub area_error_max: f64,
+    /// What the step guard caught, if anything (see `guard`).
+    pub guard: Option<crate::guard::GuardEvent>,
 }
 
 /// Everything a step produced, borrowed from the world.

@@ -12,6 +12,7 @@ pub mod experiment;
 pub mod field;
 pub mod frame;
 pub mod grid;
+pub mod guard;
 pub mod hash;
 pub mod influence;
 pub mod kernel;

@@ -44,6 +44,7 @@ use crate::boundary::Boundaries;
 use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
 use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics};
 use crate::grid::{Grid, Neighbours};
+use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
 use crate::influence::{assign_object_ids, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
@@ -114,6 +115,7 @@ pub struct World {
     pub(crate) bulge_sites: Vec<(Site, f64)>,
     pub(crate) affected: Vec<bool>,
     pub(crate) area_scratch: Boundaries,
+    pub(crate) snapshot: Snapshot,
 }
 
 impl World {
@@ -229,6 +231,7 @@ impl World {
             bulge_sites: Vec::new(),
             affected: vec![false; bodies],
             area_scratch: Boundaries::default(),
+            snapshot: Snapshot::default(),
             scene,
         };
         Ok(w)
@@ -242,19 +245,45 @@ impl World {
         self.metrics = m;
     }
 
-    /// Advances one step (one frame of `dt`) and returns its metrics.
+    /// Advances one step (one frame of `dt`) and returns its metrics. A step that fails (a
+    /// non-finite value, an escape) is rolled back and retried with more substeps (see `guard`).
     pub fn step(&mut self) -> &StepMetrics {
         let start = Instant::now();
-        let mut m = StepMetrics { step: self.step + 1, ..Default::default() };
         self.advance_fades();
-        let n = self.choose_substeps();
-        let h = self.dt / n as f64;
-        let update = self.volume_active();
-        for k in 0..n {
-            self.surface(update && k + 1 == n, &mut m);
-            self.integrate(h, &mut m);
+        let mut n = self.choose_substeps();
+        let mut snapshot = std::mem::take(&mut self.snapshot);
+        self.take_snapshot(&mut snapshot);
+        let mut event: Option<GuardEvent> = None;
+        let mut m;
+        let mut retries = 0;
+        loop {
+            m = StepMetrics { step: self.step + 1, ..Default::default() };
+            let h = self.dt / n as f64;
+            let update = self.volume_active();
+            for k in 0..n {
+                self.surface(update && k + 1 == n, &mut m);
+                self.integrate(h, &mut m);
+            }
+            let Some((i, cause)) = self.fault() else {
+                if let Some(e) = event.as_mut() {
+                    e.recovered = true;
+                }
+                break;
+            };
+            let id = self.prims.id[i];
+            self.restore_snapshot(&snapshot);
+            retries += 1;
+            event = Some(GuardEvent { primitive: id, cause, retries, recovered: false });
+            if retries > MAX_RETRIES {
+                self.stop_primitive(i);
+                self.rebuild_objects();
+                break;
+            }
+            n = (n * 4).min(1024);
         }
+        self.snapshot = snapshot;
         m.substeps = n;
+        m.guard = event;
         self.step += 1;
         self.time += self.dt;
         self.finish_step(&mut m, start);
@@ -372,10 +401,16 @@ impl World {
         out
     }
 
-    /// Overwrites a primitive's centre and velocity (drag, tests, prescribed motion).
-    pub fn set_motion(&mut self, i: usize, pos: DVec2, vel: DVec2) {
+    /// Overwrites a primitive's centre and velocity (drag, tests, prescribed motion). Values that
+    /// are not finite, or a centre outside the box when it has walls, are refused (false).
+    pub fn set_motion(&mut self, i: usize, pos: DVec2, vel: DVec2) -> bool {
+        let inside = self.obstacles.walls.is_none_or(|w| pos.x >= 0.0 && pos.y >= 0.0 && pos.x <= w.x && pos.y <= w.y);
+        if i >= self.bodies || !pos.is_finite() || !vel.is_finite() || !inside {
+            return false;
+        }
         self.prims.pos[i] = pos;
         self.prims.vel[i] = vel;
+        true
     }
 
     fn choose_substeps(&self) -> u32 {

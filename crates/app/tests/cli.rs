@@ -401,3 +401,39 @@ fn exported_state_continues_exactly() {
     assert_bad_input(&out, &["s.json"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn time_step_out_of_range() {
+    let dir = TempDir::new("time_step_out_of_range");
+    let p = scene_file(&dir, "Scene(\n  dt: 5.0,\n  primitives: [(pos: (350, 420))],\n)\n");
+    assert_bad_input(&isoblob(&["run", path_str(&p), "--steps", "1"]), &[path_str(&p), "dt", "5", "0.0001..=0.1"]);
+}
+
+#[test]
+fn too_many_primitives() {
+    let dir = TempDir::new("too_many_primitives");
+    let n = isoblob_sim::scene::MAX_PRIMITIVES + 1;
+    let mut src = String::from("Scene(\n  size: (10000, 10000),\n  primitives: [\n");
+    for k in 0..n {
+        src.push_str(&format!("    (pos: ({}, {})),\n", 50 + (k % 99) * 100, 50 + (k / 99) * 45));
+    }
+    src.push_str("  ],\n)\n");
+    let p = scene_file(&dir, &src);
+    assert_bad_input(&isoblob(&["run", path_str(&p), "--steps", "1"]), &[path_str(&p), "primitives", &format!("{n} primitives"), &format!("at most {}", isoblob_sim::scene::MAX_PRIMITIVES)]);
+}
+
+#[test]
+fn pair_rule_with_an_unknown_material() {
+    let dir = TempDir::new("pair_rule_with_an_unknown_material");
+    let src = "Scene(\n  materials: [(name: \"oil\")],\n  rules: [(a: \"oil\", b: \"mercury\", blend: Never)],\n  primitives: [(pos: (350, 420))],\n)\n";
+    let p = scene_file(&dir, src);
+    assert_bad_input(&isoblob(&["run", path_str(&p), "--steps", "1"]), &[path_str(&p), "rules[0].b", "'mercury'", "oil"]);
+}
+
+#[test]
+fn pressure_threshold_out_of_range() {
+    let dir = TempDir::new("pressure_threshold_out_of_range");
+    let src = "Scene(\n  materials: [(name: \"clay\", blend_self: UnderPressure(3.0))],\n  primitives: [(pos: (350, 420))],\n)\n";
+    let p = scene_file(&dir, src);
+    assert_bad_input(&isoblob(&["run", path_str(&p), "--steps", "1"]), &[path_str(&p), "blend_self", "UnderPressure(3)", "[0, 0.5]"]);
+}

@@ -30,13 +30,23 @@ scenes!(
     "funnel-36-high",
 );
 
-/// Names of the embedded scenes, in menu order.
+/// The scaling scenes, built in code by `experiment::rain_scene` (thousands of primitives are
+/// better made than listed): `(name, primitives)`. They run with volume preservation
+/// `controlled`.
+pub const GENERATED: &[(&str, usize)] = &[("rain-250", 250), ("rain-1000", 1000), ("rain-4000", 4000)];
+
+/// Names of the embedded scenes (the RON files, then the generated ones), in menu order.
 pub fn names() -> impl Iterator<Item = &'static str> {
-    SCENES.iter().map(|(n, _)| *n)
+    SCENES.iter().map(|(n, _)| *n).chain(GENERATED.iter().map(|(n, _)| *n))
 }
 
 /// An embedded scene by name.
 pub fn embedded(name: &str) -> Option<Result<Scene, SceneError>> {
+    if let Some(&(_, n)) = GENERATED.iter().find(|(g, _)| *g == name) {
+        let mut s = crate::experiment::rain_scene(n, 1);
+        s.volume.mode = crate::scene::VolumeMode::Controlled;
+        return Some(Ok(s));
+    }
     SCENES.iter().find(|(n, _)| *n == name).map(|(n, text)| parse_scene(text, &format!("embedded scene {n}")))
 }
 

@@ -9,7 +9,7 @@ use isoblob_sim::{World, WorldOptions};
 
 #[test]
 fn every_embedded_scene_runs_2000_steps_finite_with_nothing_escaped() {
-    for name in isoblob_sim::embedded::names() {
+    for (name, _) in isoblob_sim::embedded::SCENES {
         let mut w = embedded_world(name);
         for _ in 0..2000 {
             w.step();
@@ -87,3 +87,51 @@ fn seeds_per_primitive_is_configurable_and_checked() {
         assert!(e.to_string().contains("seeds") && e.to_string().contains("8..=720"), "{e}");
     }
 }
+
+#[test]
+fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
+    let s = isoblob_sim::embedded::embedded("rain-250").unwrap().unwrap();
+    let run = |threads| {
+        let mut w = World::new(&s, WorldOptions { threads, seeds: None }).unwrap();
+        for _ in 0..500 {
+            w.step();
+        }
+        assert!(w.frame().metrics.bulges > 0 || w.frame().contacts.len() > 0, "the rain landed");
+        w.state_hash()
+    };
+    assert_eq!(run(1), run(2));
+}
+
+/// One pinned hash per scene after 120 steps: a change of the numerics, however small, shows
+/// up here (re-pin deliberately, saying why, when the model changes).
+#[test]
+fn each_scene_ends_on_its_pinned_hash() {
+    let pinned: &[(&str, u64)] = PINNED;
+    let mut wrong = Vec::new();
+    for &(name, hash) in pinned {
+        let mut w = embedded_world(name);
+        for _ in 0..120 {
+            w.step();
+        }
+        if w.state_hash() != hash {
+            wrong.push(format!("(\"{name}\", 0x{:016x}),", w.state_hash()));
+        }
+    }
+    assert!(wrong.is_empty(), "hashes changed:\n{}", wrong.join("\n"));
+    assert_eq!(pinned.len(), isoblob_sim::embedded::SCENES.len());
+}
+
+const PINNED: &[(&str, u64)] = &[
+    ("drop-blob", 0x3b58d0fcd01ab4d1),
+    ("oil-water", 0x99304679d65c5ee4),
+    ("clay", 0x61a0e63570c3db6a),
+    ("funnel-4-low", 0x520df40579ea00c7),
+    ("funnel-4-medium", 0xb7102f6bc1dda8c4),
+    ("funnel-4-high", 0x334523d7ae65ae35),
+    ("funnel-18-low", 0x758d1cb48f6df66d),
+    ("funnel-18-medium", 0x5fc0d40f0b61889b),
+    ("funnel-18-high", 0xc0d7db1fd7f7d441),
+    ("funnel-36-low", 0x04217e89b1f2292a),
+    ("funnel-36-medium", 0xa3720f59a073558f),
+    ("funnel-36-high", 0xb603f9cfa162bcf3),
+];

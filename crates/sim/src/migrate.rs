@@ -72,6 +72,37 @@ pub enum Pass {
     WithBulges,
 }
 
+/// Whether primitive `i` is alone: no other primitive of its object is near, and no other
+/// object's field can reach `Iso` anywhere within `R_i / 2` of its centre (a bound: each
+/// neighbour's field at the nearest such point, summed per object). Then its seeds are those
+/// of a lone circle.
+fn is_alone(prims: &Primitives, nbrs: &[u32], i: usize) -> bool {
+    let obj_i = prims.object[i];
+    let reach = 0.5 * prims.radius[i];
+    let (mut group, mut bound) = (NONE, 0.0);
+    for &j in nbrs {
+        let j = j as usize;
+        let obj = prims.object[j];
+        if obj == obj_i {
+            if j != i {
+                return false;
+            }
+            continue;
+        }
+        if obj != group {
+            group = obj;
+            bound = 0.0;
+        }
+        let gap = ((prims.pos[j] - prims.pos[i]).length() - reach).max(0.0);
+        let r = prims.radius[j];
+        bound += prims.strength[j] * crate::kernel::wyvill(gap * gap / (r * r));
+        if bound >= ISO {
+            return false;
+        }
+    }
+    true
+}
+
 /// Migrates the seeds of body primitive `i` and computes its contact output.
 pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, pass: Pass) {
     let prims = ctx.prims;
@@ -92,7 +123,37 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     let check_obstacles = near_walls || !out.near.is_empty();
     let dtheta = std::f64::consts::TAU / seeds.len() as f64;
     let (kc, lambda) = (ctx.contact.stiffness, ctx.contact.damping);
+    // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
+    // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
+    let alone = prims.strength[i] == 1.0 && is_alone(prims, nbrs, i);
     for (k, seed) in seeds.iter_mut().enumerate() {
+        if alone {
+            let u = ctx.axes[k];
+            let hit = if check_obstacles { ctx.obstacles.ray(x, u, 0.5 * r, near_walls, &out.near) } else { None };
+            let Some(hit) = hit else {
+                let t = 0.5 * r;
+                let t_eq = if pass == Pass::BulgeFree { t } else { seed.t_eq };
+                *seed = Seed { t, t0: if pass == Pass::BulgeFree { t } else { seed.t0 }, t_eq, c: 0.0, flags: flags::VALID, evals: 0, dominated_by: NONE };
+                continue;
+            };
+            let t = hit.t;
+            let c = (ISO - crate::kernel::wyvill(t * t / (r * r))).min(0.0);
+            let (t0, t_eq) = match pass {
+                Pass::BulgeFree => (t, if c < 0.0 { seed.t_eq } else { t }),
+                Pass::WithBulges => (seed.t0, seed.t_eq),
+            };
+            let squashed = if c < 0.0 { flags::SQUASHED } else { 0 };
+            *seed = Seed { t, t0, t_eq, c, flags: flags::VALID | flags::CLAMPED | squashed, evals: 0, dominated_by: NONE };
+            if c < 0.0 {
+                let w = seed.t_eq.max(t) * dtheta;
+                let n = hit.normal;
+                let mag = w * -c * kc * (1.0 - lambda * v.dot(n)).max(0.0);
+                out.load += -c * w;
+                out.force += n * mag;
+                out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c });
+            }
+            continue;
+        }
         let u = ctx.axes[k];
         let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
         let t_hi = hit.map_or(r, |h| h.t);

@@ -122,16 +122,16 @@ fn each_scene_ends_on_its_pinned_hash() {
 }
 
 const PINNED: &[(&str, u64)] = &[
-    ("drop-blob", 0x3b58d0fcd01ab4d1),
-    ("oil-water", 0x99304679d65c5ee4),
-    ("clay", 0x61a0e63570c3db6a),
-    ("funnel-4-low", 0x520df40579ea00c7),
+    ("drop-blob", 0xf092a50f5a196d83),
+    ("oil-water", 0x77daea2db78f8cc7),
+    ("clay", 0x2293e7d9bc0990b7),
+    ("funnel-4-low", 0xf9afe9ace8ff8ac9),
     ("funnel-4-medium", 0xb7102f6bc1dda8c4),
-    ("funnel-4-high", 0x334523d7ae65ae35),
-    ("funnel-18-low", 0x758d1cb48f6df66d),
+    ("funnel-4-high", 0xcb1489dba3ef11d4),
+    ("funnel-18-low", 0xc3dd65b7a1dd8555),
     ("funnel-18-medium", 0x5fc0d40f0b61889b),
-    ("funnel-18-high", 0xc0d7db1fd7f7d441),
-    ("funnel-36-low", 0x04217e89b1f2292a),
-    ("funnel-36-medium", 0xa3720f59a073558f),
-    ("funnel-36-high", 0xb603f9cfa162bcf3),
+    ("funnel-18-high", 0x752c2fce13c18daf),
+    ("funnel-36-low", 0xf1989b806c240900),
+    ("funnel-36-medium", 0x38adf335fccc1305),
+    ("funnel-36-high", 0xa5846ecd6b681408),
 ];

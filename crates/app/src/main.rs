@@ -1,5 +1,6 @@
 //! `isoblob`: the desktop app and its headless subcommands.
 
+mod bench;
 mod experiment;
 mod plot;
 mod report;
@@ -9,10 +10,15 @@ mod shot;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use isoblob_app::app;
 
 #[derive(Parser)]
 #[command(name = "isoblob", version, about = "Soft objects as implicit surfaces: seeds, contact, bulges, influence graph")]
+#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
+    /// With no subcommand: the scene the desktop app opens (an embedded name or a .ron path).
+    #[arg(long, value_name = "SCENE", default_value = app::DEFAULT_SCENE)]
+    scene: String,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -26,6 +32,8 @@ enum Command {
     /// The paper's volume experiments (Figure 10).
     #[command(subcommand)]
     Experiment(experiment::Experiment),
+    /// Time per frame of the scaling scenes (volume preservation controlled).
+    Bench(bench::BenchArgs),
     /// Write the report: work-precision, long runs, stability, Figure 11, cost growth.
     Report(report::ReportArgs),
     /// List the embedded scenes.
@@ -46,16 +54,19 @@ fn main() -> ExitCode {
         Some(Command::Shot(args)) => shot::shot(&args),
         Some(Command::Experiment(e)) => experiment::run(&e),
         Some(Command::Report(a)) => report::run(&a),
+        Some(Command::Bench(a)) => bench::bench(&a),
         Some(Command::Scenes) => {
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            // a closed pipe (`isoblob scenes | head`) ends the listing, it is not an error
             for n in isoblob_sim::embedded::names() {
-                println!("{n}");
+                if writeln!(out, "{n}").is_err() {
+                    break;
+                }
             }
             Ok(())
         }
-        None => {
-            eprintln!("isoblob: the desktop window is not built yet; try `isoblob run drop-blob` or `isoblob --help`");
-            Ok(())
-        }
+        None => app::launch(&cli.scene),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,178 @@
+//! The window's wgpu side: the surface (egui-wgpu's preferred framebuffer format, vsync), the
+//! device, and per frame the world renderer into the surface texture, then egui over it.
+
+use std::sync::Arc;
+
+use anyhow::{anyhow, Context, Result};
+use isoblob_render::{PrepareStats, Renderer, View};
+use isoblob_sim::Frame;
+use winit::window::Window;
+
+/// MSAA samples of the world renderer: `ISOBLOB_MSAA` (1 or 4) when set, else 4 on a GPU and 1
+/// on a software rasteriser (lavapipe, llvmpipe), where resolving 4 samples costs more than
+/// the rest of the frame.
+fn msaa_samples(info: &wgpu::AdapterInfo) -> u32 {
+    match std::env::var("ISOBLOB_MSAA").as_deref() {
+        Ok("1") => 1,
+        Ok("4") => 4,
+        Ok(other) => {
+            eprintln!("isoblob: ISOBLOB_MSAA `{other}` ignored: expected 1 or 4");
+            default_samples(info)
+        }
+        Err(_) => default_samples(info),
+    }
+}
+
+fn default_samples(info: &wgpu::AdapterInfo) -> u32 {
+    if info.device_type == wgpu::DeviceType::Cpu {
+        1
+    } else {
+        isoblob_render::SAMPLES
+    }
+}
+
+/// What egui produced for one frame, ready to draw.
+pub struct UiPaint<'a> {
+    pub jobs: &'a [egui::ClippedPrimitive],
+    pub textures: &'a egui::TexturesDelta,
+    pub pixels_per_point: f32,
+}
+
+/// Surface, device and both renderers.
+pub struct Gpu {
+    surface: wgpu::Surface<'static>,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    config: wgpu::SurfaceConfiguration,
+    world: Renderer,
+    egui: egui_wgpu::Renderer,
+    adapter: wgpu::AdapterInfo,
+}
+
+impl Gpu {
+    /// Opens a device that can present to `window` and configures its surface at the window's
+    /// size. `instance` must have been made with the display handle (the GL backend needs it).
+    pub fn new(instance: &wgpu::Instance, window: Arc<Window>) -> Result<Gpu> {
+        let size = window.inner_size();
+        let surface = instance.create_surface(window).context("cannot create a drawing surface for the window")?;
+        let options = wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
+            compatible_surface: Some(&surface),
+            ..Default::default()
+        };
+        let adapter = pollster::block_on(instance.request_adapter(&options)).map_err(|e| {
+            anyhow!("no GPU adapter can draw into the window ({e}); on a machine without a GPU install lavapipe (Debian: mesa-vulkan-drivers) or try WGPU_BACKEND=gl")
+        })?;
+        let info = adapter.get_info();
+        let desc = wgpu::DeviceDescriptor {
+            label: Some("isoblob window"),
+            // All the adapter offers, so the heat map runs wherever it can.
+            required_limits: adapter.limits(),
+            ..Default::default()
+        };
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&desc)).with_context(|| format!("cannot open a device on adapter {}", info.name))?;
+        let caps = surface.get_capabilities(&adapter);
+        let format = egui_wgpu::preferred_framebuffer_format(&caps.formats)
+            .map_err(|e| anyhow!("the surface offers no format on adapter {}: {e}", info.name))?;
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&device, &config);
+        let world = Renderer::with_samples(&device, format, msaa_samples(&info));
+        let egui = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
+        Ok(Gpu { surface, device, queue, config, world, egui, adapter: info })
+    }
+
+    pub fn adapter(&self) -> &wgpu::AdapterInfo {
+        &self.adapter
+    }
+
+    /// MSAA samples of the world renderer.
+    pub fn samples(&self) -> u32 {
+        self.world.samples()
+    }
+
+    pub fn heat_supported(&self) -> bool {
+        self.world.heat_supported()
+    }
+
+    pub fn max_texture_side(&self) -> usize {
+        self.device.limits().max_texture_dimension_2d as usize
+    }
+
+    /// The surface size in physical pixels.
+    pub fn size(&self) -> [u32; 2] {
+        [self.config.width, self.config.height]
+    }
+
+    /// Reconfigures the surface for a new window size; a zero-size one (minimised) is skipped.
+    pub fn resize(&mut self, width: u32, height: u32) {
+        if width == 0 || height == 0 || [width, height] == self.size() {
+            return;
+        }
+        self.config.width = width;
+        self.config.height = height;
+        self.surface.configure(&self.device, &self.config);
+    }
+
+    /// Draws `frame` as `view` says, then the UI over it, and presents. `None` when no surface
+    /// texture could be had this time (occluded, timed out, outdated: the next frame retries).
+    pub fn draw(&mut self, window: &Window, frame: &Frame, view: &View, ui: UiPaint) -> Option<PrepareStats> {
+        let texture = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.device, &self.config);
+                return None;
+            }
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded | wgpu::CurrentSurfaceTexture::Validation => {
+                return None;
+            }
+        };
+        let target = texture.texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let stats = self.world.prepare(&self.device, &self.queue, frame, view);
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("isoblob window") });
+        self.world.render(&mut encoder, &target);
+
+        for (id, deltas) in &ui.textures.set {
+            for delta in deltas {
+                self.egui.update_texture(&self.device, &self.queue, *id, delta);
+            }
+        }
+        let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: self.size(), pixels_per_point: ui.pixels_per_point };
+        let commands = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, ui.jobs, &screen);
+        {
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &target,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                })
+                .forget_lifetime();
+            self.egui.render(&mut pass, ui.jobs, &screen);
+        }
+        for id in &ui.textures.free {
+            self.egui.free_texture(id);
+        }
+        self.queue.submit(commands.into_iter().chain([encoder.finish()]));
+        window.pre_present_notify();
+        self.queue.present(texture);
+        Some(stats)
+    }
+}

@@ -152,7 +152,8 @@ is_blob "$C" || fail "after the drag, the new place ($WX2, $WY2) is $C, not the 
 DIFF=$(compare -metric AE "$OUT/before.png" "$OUT/after.png" null: 2>&1 || true)
 echo "e2e-window: screenshots $OUT/before.png and $OUT/after.png differ in $DIFF pixels"
 
-# Close the window as a window manager does: a WM_DELETE_WINDOW client message.
+# Closes the window as a window manager does: a WM_DELETE_WINDOW client message.
+close_window() {
 python3 - "$WID" <<'PY' || fail "cannot send WM_DELETE_WINDOW"
 import ctypes, sys
 from ctypes import c_int, c_long, c_ulong, c_void_p, c_char_p
@@ -183,6 +184,14 @@ if not x.XSendEvent(d, int(sys.argv[1]), 0, 0, ctypes.byref(ev)):
 x.XFlush(d)
 x.XCloseDisplay(d)
 PY
+}
+# The blob was dragged, so the first close asks before discarding the change (the app logs
+# it and stays open); closing again discards and quits.
+close_window
+sleep 2
+kill -0 "$APP" 2>/dev/null || fail "the app quit without asking about the unsaved drag"
+grep -q '^e2e asks before discarding' "$OUT/app.log" || fail "the app did not ask before discarding the unsaved drag"
+close_window
 for _ in $(seq 100); do
   kill -0 "$APP" 2>/dev/null || break
   sleep 0.1

@@ -38,7 +38,7 @@ pub fn shortcuts(ui: &mut egui::Ui, state: &mut AppState) {
         state.single_step();
     }
     if pressed(ui, Key::R) {
-        state.reset();
+        state.request_reset();
     }
     if pressed(ui, Key::V) {
         state.cycle_volume_mode();
@@ -46,7 +46,9 @@ pub fn shortcuts(ui: &mut egui::Ui, state: &mut AppState) {
     const SCENE_KEYS: [Key; 9] = [Key::Num1, Key::Num2, Key::Num3, Key::Num4, Key::Num5, Key::Num6, Key::Num7, Key::Num8, Key::Num9];
     for (k, key) in SCENE_KEYS.into_iter().enumerate() {
         if pressed(ui, key) {
-            state.load_index(k);
+            if let Some(name) = isoblob_sim::embedded::names().nth(k) {
+                state.request_load(name);
+            }
         }
     }
 }

@@ -24,6 +24,7 @@ const PLOT_TOLERANCE: f64 = 0.001;
 /// software rasteriser (lavapipe) would spend more on egui's textured fill of the whole panel
 /// than on the rest of the frame.
 pub fn show(ui: &mut egui::Ui, state: &mut AppState) {
+    confirm(ui, state);
     let frame = egui::Frame::side_top_panel(ui.style()).fill(Color32::TRANSPARENT);
     egui::Panel::left("isoblob panel").resizable(false).exact_size(PANEL_WIDTH).frame(frame).show(ui, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
@@ -74,7 +75,7 @@ fn scene(ui: &mut egui::Ui, state: &mut AppState) {
         }
     });
     if let Some(name) = chosen {
-        state.load(name);
+        state.request_load(name);
     }
     let description = &state.world().scene().description;
     if !description.is_empty() {
@@ -89,7 +90,7 @@ fn scene(ui: &mut egui::Ui, state: &mut AppState) {
         });
         if open {
             let path = state.open_path.clone();
-            state.load(&path);
+            state.request_load(&path);
         }
     });
     match state.message() {
@@ -113,7 +114,7 @@ fn simulation(ui: &mut egui::Ui, state: &mut AppState) {
             state.single_step();
         }
         if ui.button("Reset").on_hover_text("R: start the scene again").clicked() {
-            state.reset();
+            state.request_reset();
         }
     });
     let mut speed = state.speed();
@@ -225,5 +226,27 @@ fn save(ui: &mut egui::Ui, state: &mut AppState) {
             let path = state.save_path.clone();
             state.save(&path);
         }
+    });
+}
+
+/// "Discard unsaved changes?" when a reset, a scene switch or quitting would lose hand-made
+/// changes.
+fn confirm(ui: &mut egui::Ui, state: &mut AppState) {
+    let Some(pending) = state.pending().cloned() else { return };
+    let what = match &pending {
+        crate::app::state::Pending::Reset => "Reset".to_string(),
+        crate::app::state::Pending::Load(s) => format!("Open {s}"),
+        crate::app::state::Pending::Quit => "Quit".to_string(),
+    };
+    egui::Window::new("Unsaved changes").collapsible(false).resizable(false).anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0]).show(ui.ctx(), |ui| {
+        ui.label(format!("The scene was changed by hand and not saved. {what} and discard the changes?"));
+        ui.horizontal(|ui| {
+            if ui.button("Discard").clicked() && state.confirm_discard() {
+                state.quit_now();
+            }
+            if ui.button("Cancel").clicked() {
+                state.cancel_discard();
+            }
+        });
     });
 }

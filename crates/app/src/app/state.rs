@@ -10,6 +10,7 @@ use std::path::Path;
 use glam::DVec2;
 use isoblob_render::Overlays;
 use isoblob_sim::scene::VolumeMode;
+use isoblob_sim::scene::MAX_PRIMITIVES;
 use isoblob_sim::scene_file::scene_to_ron;
 use isoblob_sim::{Material, PrimitiveSpec, Scene, SceneError, World, WorldOptions};
 
@@ -82,15 +83,20 @@ pub struct AppState {
     pub open_path: String,
     pub save_path: String,
     message: Option<Message>,
+    /// The world was changed by hand (spawn, remove, drag) since it was loaded or saved.
+    edited: bool,
+    /// An action that would discard those changes, waiting for the user to confirm.
+    pending: Option<Pending>,
+    /// The user confirmed quitting.
+    quit: bool,
     pub stats: Stats,
     history: AreaHistory,
 }
 
 impl AppState {
-    /// The app on scene `source` (an embedded name or a `.ron` path).
+    /// The app on scene `source` (an embedded name, a `.ron` scene or a `.json` state file).
     pub fn new(source: &str, options: WorldOptions) -> Result<AppState, SceneError> {
-        let loaded = isoblob_sim::embedded::resolve(source)?;
-        let world = World::new(&loaded, options)?;
+        let (loaded, world) = open_source(source, options)?;
         let palette = palette(world.frame().materials);
         let material = palette[0].name.clone();
         let mut state = AppState {
@@ -111,8 +117,11 @@ impl AppState {
             overlays: Overlays::default(),
             heat_supported: false,
             open_path: String::new(),
-            save_path: format!("{}-saved.ron", file_stem(source)),
+            save_path: format!("{}-saved.json", file_stem(source)),
             message: None,
+            edited: false,
+            pending: None,
+            quit: false,
             stats: Stats::default(),
             history: AreaHistory::default(),
         };
@@ -173,28 +182,105 @@ impl AppState {
         &self.history
     }
 
+    /// Whether the world was changed by hand since it was loaded or saved.
+    pub fn edited(&self) -> bool {
+        self.edited
+    }
+
+    /// The action waiting for "discard unsaved changes?", if any.
+    pub fn pending(&self) -> Option<&Pending> {
+        self.pending.as_ref()
+    }
+
+    // --- Actions that discard changes ask first ----------------------------------------
+
+    /// Reset, asking first when the world was edited.
+    pub fn request_reset(&mut self) {
+        self.ask_or_do(Pending::Reset);
+    }
+
+    /// Load a scene, asking first when the world was edited.
+    pub fn request_load(&mut self, source: &str) {
+        self.ask_or_do(Pending::Load(source.to_string()));
+    }
+
+    /// Quit: true when the app may close now. With unsaved edits the first request asks; a
+    /// second one (closing again) discards and quits.
+    pub fn request_quit(&mut self) -> bool {
+        if !self.edited || self.pending == Some(Pending::Quit) {
+            return true;
+        }
+        self.pending = Some(Pending::Quit);
+        e2e::log(format_args!("asks before discarding unsaved changes"));
+        false
+    }
+
+    /// The user chose to discard: carries out the pending action. Returns true when it was
+    /// quitting (the window then closes).
+    pub fn confirm_discard(&mut self) -> bool {
+        match self.pending.take() {
+            Some(Pending::Reset) => {
+                self.reset();
+                false
+            }
+            Some(Pending::Load(s)) => {
+                self.load(&s);
+                false
+            }
+            Some(Pending::Quit) => true,
+            None => false,
+        }
+    }
+
+    /// Marks the app for closing (after a confirmed quit).
+    pub fn quit_now(&mut self) {
+        self.quit = true;
+    }
+
+    /// Whether the window should close.
+    pub fn should_quit(&self) -> bool {
+        self.quit
+    }
+
+    /// The user chose to keep the changes.
+    pub fn cancel_discard(&mut self) {
+        self.pending = None;
+    }
+
+    fn ask_or_do(&mut self, action: Pending) {
+        if self.edited {
+            self.pending = Some(action);
+        } else {
+            self.pending = Some(action);
+            self.confirm_discard();
+        }
+    }
+
     // --- Scenes -------------------------------------------------------------------------
 
     /// Loads an embedded scene by name or a scene file by path. On failure the running scene
     /// keeps going and the error is shown.
     pub fn load(&mut self, source: &str) -> bool {
         let source = source.trim();
-        let result = isoblob_sim::embedded::resolve(source).and_then(|scene| {
-            let mut world = World::new(&scene, self.options)?;
-            world.set_volume_mode(self.world.volume_mode());
-            Ok((scene, world))
+        let keep_mode = !source.ends_with(".json");
+        let result = open_source(source, self.options).map(|(scene, mut world)| {
+            if keep_mode {
+                world.set_volume_mode(self.world.volume_mode());
+            }
+            (scene, world)
         });
         match result {
             Ok((scene, world)) => {
                 self.loaded = scene;
                 self.world = world;
                 self.source = source.to_string();
-                self.save_path = format!("{}-saved.ron", file_stem(source));
+                self.save_path = format!("{}-saved.json", file_stem(source));
                 self.palette = palette(self.world.frame().materials);
                 if !self.palette.iter().any(|m| m.name == self.material) {
                     self.material = self.palette[0].name.clone();
                 }
                 self.message = Some(Message::Info(format!("loaded {source}")));
+                self.edited = false;
                 self.restarted();
                 e2e::log(format_args!("loaded {source}"));
                 true
@@ -222,31 +308,42 @@ impl AppState {
                 world.set_volume_mode(mode);
                 self.world = world;
                 self.message = None;
+                self.edited = false;
                 self.restarted();
             }
             Err(e) => self.message = Some(Message::Error(e.to_string())),
         }
     }
 
-    /// Writes the current state (primitives where they are, the scene's settings, the volume
-    /// mode) to a RON scene file that `isoblob run` and the app load again.
+    /// Saves to `path`, atomically (a temporary file renamed over the old one): a `.json` path
+    /// gets the whole state, which `isoblob run` and the app continue from exactly; any other
+    /// path a RON scene of the primitives where they are, with the scene's settings and the
+    /// volume mode.
     pub fn save(&mut self, path: &str) -> bool {
         let path = path.trim();
         if path.is_empty() {
-            self.message = Some(Message::Error("save: give a file path, such as my-scene.ron".into()));
+            self.message = Some(Message::Error("save: give a file path, such as my-scene.json".into()));
             return false;
         }
-        let mut scene = scene_of(&self.world);
-        if scene.name.is_empty() {
-            scene.name = file_stem(path);
-        }
-        match std::fs::write(path, scene_to_ron(&scene)) {
-            Ok(()) => {
-                self.message = Some(Message::Info(format!("saved {path} ({} primitives)", scene.primitives.len())));
+        let target = std::path::Path::new(path);
+        let result = if path.ends_with(".json") {
+            isoblob_sim::state_file::save_state_file(target, &self.world.save_state()).map(|()| format!("saved {path} (the whole state, step {})", self.world.step_count()))
+        } else {
+            let mut scene = scene_of(&self.world);
+            if scene.name.is_empty() {
+                scene.name = file_stem(path);
+            }
+            let text = scene_to_ron(&scene);
+            isoblob_sim::state_file::write_atomically(target, |w| std::io::Write::write_all(w, text.as_bytes())).map(|()| format!("saved {path} ({} primitives)", scene.primitives.len()))
+        };
+        match result {
+            Ok(msg) => {
+                self.message = Some(Message::Info(msg));
+                self.edited = false;
                 true
             }
             Err(e) => {
-                self.message = Some(Message::Error(format!("{path}: cannot write the scene: {e}")));
+                self.message = Some(Message::Error(format!("{path}: cannot write: {e}")));
                 false
             }
         }
@@ -315,9 +412,15 @@ impl AppState {
             Some(_) => return false,
             None => free_spot(&scene, SPAWN_RADIUS),
         };
+        if scene.primitives.len() >= MAX_PRIMITIVES {
+            self.message = Some(Message::Error(format!("spawn: the scene already holds {} primitives, the most a scene may; remove some first", scene.primitives.len())));
+            return false;
+        }
         let name = ensure_material(&mut scene, &mat);
         scene.primitives.push(PrimitiveSpec { material: Some(name), ..PrimitiveSpec::at(pos.x, pos.y) });
-        self.rebuild(&scene)
+        let done = self.rebuild(&scene);
+        self.edited |= done;
+        done
     }
 
     /// The body primitive whose visible disc holds world point `p` (the nearest centre, as a
@@ -337,7 +440,9 @@ impl AppState {
         let Some(i) = self.primitive_at(p) else { return false };
         let mut scene = scene_of(&self.world);
         scene.primitives.remove(i);
-        self.rebuild(&scene)
+        let done = self.rebuild(&scene);
+        self.edited |= done;
+        done
     }
 
     /// Grabs the blob at world point `p`, if any; it is pulled toward `p` from the next step.
@@ -346,6 +451,7 @@ impl AppState {
         if let Some(g) = self.grab {
             let q = self.world.frame().primitives.pos[g.index];
             e2e::log(format_args!("grab {} at {:.1} {:.1}", g.index, q.x, q.y));
+            self.edited = true;
         }
         self.grab.is_some()
     }
@@ -411,6 +517,10 @@ impl AppState {
             self.world.set_motion(g.index, p, v);
         }
         let m = *self.world.step();
+        if let Some(g) = m.guard {
+            let how = if g.recovered { format!("recovered with more substeps after {} retries", g.retries) } else { "the step was undone and the primitive stopped".to_string() };
+            self.message = Some(Message::Error(format!("step guard: primitive {}: {}; {how}", g.primitive, g.cause.describe())));
+        }
         self.steps += 1;
         self.scene_steps += 1;
         self.time += self.world.scene().dt;
@@ -458,6 +568,26 @@ impl AppState {
 }
 
 /// The file name of `source` without directories and extension (`a/b/c.ron` -> `c`).
+/// An action that discards hand-made changes, waiting for confirmation.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Pending {
+    Reset,
+    Load(String),
+    Quit,
+}
+
+/// A scene and a world from an embedded name, a `.ron` scene file or a `.json` state file (the
+/// scene it started from is what a reset goes back to).
+fn open_source(source: &str, options: WorldOptions) -> Result<(isoblob_sim::Scene, World), SceneError> {
+    if source.ends_with(".json") {
+        let world = isoblob_sim::state_file::load_state_file_with(std::path::Path::new(source), options)?;
+        return Ok((world.scene().clone(), world));
+    }
+    let scene = isoblob_sim::embedded::resolve(source)?;
+    let world = World::new(&scene, options)?;
+    Ok((scene, world))
+}
+
 fn file_stem(source: &str) -> String {
     Path::new(source).file_stem().map_or_else(|| "scene".to_string(), |s| s.to_string_lossy().into_owned())
 }
@@ -580,6 +710,23 @@ mod tests {
         assert_eq!(a.world().frame().bodies, 2);
         assert_eq!(a.world().scene().volume.mode, VolumeMode::Controlled);
         assert!(!a.save(dir.join("no/such/dir.ron").to_str().unwrap()));
+
+        // A .json save is the whole state: `isoblob run` continues it with the same bits as the app.
+        a.advance(0.5);
+        let state = dir.join("saved.json");
+        assert!(a.save(state.to_str().unwrap()));
+        let mut resumed = isoblob_sim::state_file::load_state_file(&state).unwrap();
+        assert_eq!(resumed.state_hash(), a.world().state_hash());
+        let steps = a.world().step_count();
+        while a.world().step_count() < steps + 30 {
+            a.advance(1.0 / 60.0);
+        }
+        for _ in 0..30 {
+            resumed.step();
+        }
+        assert_eq!(resumed.state_hash(), a.world().state_hash());
+        assert!(a.load(state.to_str().unwrap()));
+        assert_eq!(a.world().step_count(), steps);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -81,7 +81,12 @@ impl ApplicationHandler for App {
         let Some(r) = self.running.as_mut() else { return };
         let response = r.egui.on_window_event(&r.window, &event);
         match event {
-            WindowEvent::CloseRequested | WindowEvent::Destroyed => event_loop.exit(),
+            WindowEvent::CloseRequested => {
+                if self.state.request_quit() {
+                    event_loop.exit();
+                }
+            }
+            WindowEvent::Destroyed => event_loop.exit(),
             WindowEvent::Resized(size) => r.gpu.resize(size.width, size.height),
             WindowEvent::RedrawRequested => r.frame(&mut self.state),
             _ => {}
@@ -91,7 +96,11 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if self.state.should_quit() {
+            event_loop.exit();
+            return;
+        }
         if let Some(r) = &self.running {
             r.window.request_redraw();
         }

@@ -77,7 +77,7 @@ pub fn run(b: &Budget, out: &Out) -> Result<Stability> {
     let mut rows = Vec::new();
     for (name, o) in &cases {
         writeln!(table, "| {name} | {} | {} | {:.4} | {} | {} | {} |", o.finite, o.escaped, o.area_error, o.bulges_max, o.extra, if o.pass { "pass" } else { "FAIL" })?;
-        rows.push(vec![name.clone(), o.finite.to_string(), o.escaped.to_string(), num(o.area_error), o.bulges_max.to_string(), o.pass.to_string()]);
+        rows.push(vec![name.replace(',', ";"), o.finite.to_string(), o.escaped.to_string(), num(o.area_error), o.bulges_max.to_string(), o.pass.to_string()]);
     }
     out.csv("stability_cases.csv", "case,finite,escaped,area_error_max,bulges_max,pass", &rows)?;
     write!(

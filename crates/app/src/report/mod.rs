@@ -72,7 +72,7 @@ fn headline(p: &precision::Precision, d: &drift::Drift, s: &stability::Stability
     let _ = writeln!(
         t,
         "| plain explicit integration blows up from omega h = | {} (shipped integrator stable over 0.1..10: {}) |",
-        s.explicit_blowup.map_or("never".into(), |x| format!("{x}")),
+        s.explicit_blowup.map_or("never".into(), |x| format!("{x:.2}")),
         if s.shipped_stable { "yes" } else { "no" }
     );
     let _ = writeln!(t, "| worst Figure 11 overhead, paper / controlled | {:.0}% / {:.0}% (the paper: about 90%) |", f.worst.0, f.worst.1);

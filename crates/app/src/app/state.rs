@@ -731,6 +731,37 @@ mod tests {
     }
 
     #[test]
+    fn discarding_hand_made_changes_asks_first() {
+        let mut a = app("drop-blob");
+        // nothing edited: reset and quit go ahead
+        a.request_reset();
+        assert!(a.pending().is_none());
+        assert!(a.request_quit());
+        // a spawned blob is an edit: reset, a scene switch and quit all ask
+        assert!(a.spawn(None));
+        assert!(a.edited());
+        a.request_reset();
+        assert_eq!(a.pending(), Some(&Pending::Reset));
+        a.cancel_discard();
+        assert_eq!(a.world().frame().bodies, 2, "cancel keeps the changes");
+        a.request_load("oil-water");
+        assert_eq!(a.pending(), Some(&Pending::Load("oil-water".into())));
+        assert!(!a.confirm_discard());
+        assert_eq!(a.source(), "oil-water");
+        assert!(!a.edited());
+        assert!(a.spawn(None));
+        assert!(!a.request_quit(), "the first close asks");
+        assert!(a.request_quit(), "closing again quits");
+        // saving clears the edit
+        let dir = std::env::temp_dir().join(format!("isoblob-discard-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        a.cancel_discard();
+        assert!(a.save(dir.join("s.json").to_str().unwrap()));
+        assert!(!a.edited());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn reset_and_scene_keys_restart_and_volume_cycles() {
         let mut a = app("drop-blob");
         a.spawn(None);

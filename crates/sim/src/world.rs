@@ -515,7 +515,7 @@ impl World {
             object[a.parent as usize].cmp(&object[b.parent as usize]).then(b.fan.total_cmp(&a.fan)).then(a.parent.cmp(&b.parent)).then(a.k.cmp(&b.k))
         });
         // per object: bound the count, measure the bulge-free area, place
-        let mut per_object: Vec<(u32, usize, usize, f64, f64, f64)> = Vec::new(); // (object, first bulge, end, loss, area0, rest)
+        let mut per_object: Vec<ObjectBulges> = Vec::new();
         let mut k = 0;
         let (v, fp, fc) = (self.volume, self.fade_paper, self.fade_controlled);
         let mut slot: BTreeMap<u32, u32> = BTreeMap::new();
@@ -553,7 +553,7 @@ impl World {
                 *s += 1;
                 self.bulge_sites.push((site, sp));
             }
-            per_object.push((obj, first, self.prims.len(), loss, area0, rest));
+            per_object.push(ObjectBulges { object: obj, bodies, first, end: self.prims.len(), loss, area0, rest });
             k = e;
         }
         m.phase_ms.volume += ms(t);
@@ -572,12 +572,12 @@ impl World {
         for pass in 0..=MAX_CORRECTIONS {
             let t = Instant::now();
             let mut changed = false;
-            for (idx, &(obj, first, end, loss, area0, rest)) in per_object.iter().enumerate() {
+            for (idx, ob) in per_object.iter().enumerate() {
+                let ObjectBulges { object: obj, first, end, loss, area0, rest, .. } = *ob;
                 if loss <= 0.0 {
                     continue;
                 }
-                let bodies: Vec<u32> = self.objects.iter().find(|o| o.id == obj).map(|o| o.bodies.clone()).unwrap_or_default();
-                let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &bodies);
+                let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &ob.bodies);
                 let target = area0 + fc * (rest - area0);
                 let c = self.controllers.get_mut(&obj).expect("inserted above");
                 let g = c.gain;
@@ -836,6 +836,18 @@ impl World {
     pub fn momentum(&self) -> DVec2 {
         (0..self.bodies).map(|i| self.prims.vel[i] * self.prims.mass[i]).sum()
     }
+}
+
+/// One object's share of a bulge update: its body primitives, its bulges `first..end`, its
+/// total fan loss, its bulge-free area and its rest area.
+struct ObjectBulges {
+    object: u32,
+    bodies: Vec<u32>,
+    first: usize,
+    end: usize,
+    loss: f64,
+    area0: f64,
+    rest: f64,
 }
 
 fn ms(t: Instant) -> f64 {

@@ -221,6 +221,18 @@ impl Default for Scene {
     }
 }
 
+impl Scene {
+    /// The materials the scene's primitives are made of: those listed, or the default water when
+    /// it lists none.
+    pub fn resolved_materials(&self) -> Vec<Material> {
+        if self.materials.is_empty() {
+            vec![Material::default_water()]
+        } else {
+            self.materials.clone()
+        }
+    }
+}
+
 impl PrimitiveSpec {
     pub fn at(x: f64, y: f64) -> PrimitiveSpec {
         PrimitiveSpec { pos: (x, y), vel: (0.0, 0.0), radius: default_radius(), material: None }

@@ -171,7 +171,7 @@ impl World {
         }
         validate(&state.scene, origin)?;
         let scene = state.scene.clone();
-        let materials = if scene.materials.is_empty() { vec![crate::material::Material::default_water()] } else { scene.materials.clone() };
+        let materials = scene.resolved_materials();
         let n = scene.seeds as usize;
         let fin = |x: f64| x.is_finite();
         let bodies = state.primitives.iter().take_while(|p| p.bulge_of.is_none()).count();

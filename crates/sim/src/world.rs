@@ -127,7 +127,7 @@ impl World {
         }
         let origin = if scene.name.is_empty() { "scene".to_string() } else { scene.name.clone() };
         validate(&scene, &origin)?;
-        let materials = if scene.materials.is_empty() { vec![Material::default_water()] } else { scene.materials.clone() };
+        let materials = scene.resolved_materials();
         let index_of = |name: &str| materials.iter().position(|m| m.name == name).expect("validated") as u16;
         let mut prims = Primitives::default();
         for (k, p) in scene.primitives.iter().enumerate() {
@@ -177,7 +177,7 @@ impl World {
     /// Builds the world's structures around given primitives and seeds (bodies first), from a
     /// checked scene; nothing is stepped.
     pub(crate) fn assemble(scene: Scene, origin: &str, prims: Primitives, bodies: usize, seeds: Vec<Seed>, options: WorldOptions) -> Result<World, SceneError> {
-        let materials = if scene.materials.is_empty() { vec![Material::default_water()] } else { scene.materials.clone() };
+        let materials = scene.resolved_materials();
         let index_of = |name: &str| materials.iter().position(|m| m.name == name).expect("validated") as u16;
         let pairs: Vec<_> = scene.rules.iter().map(|r| (index_of(&r.a) as usize, index_of(&r.b) as usize, r.blend)).collect();
         let blend = BlendTable::new(&materials, &pairs);

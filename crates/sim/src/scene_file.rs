@@ -93,18 +93,18 @@ pub fn validate(scene: &Scene, origin: &str) -> Result<(), SceneError> {
         return bad("solver.max_substeps".into(), format!("{} must be in 1..=1024", s.max_substeps));
     }
     let v = scene.volume;
-    for (name, x, lo, hi) in [
-        ("alpha", v.alpha, 0.0, 10.0),
-        ("beta", v.beta, 0.1, 4.0),
-        ("placement", v.placement, 0.1, 0.95),
-        ("reach", v.reach, 0.1, 2.0),
-        ("fade_time", v.fade_time, 0.0, 10.0),
-        ("tolerance", v.tolerance, 1e-5, 0.5),
-    ] {
-        if !(x.is_finite() && x >= lo && x <= hi) {
-            return bad(format!("volume.{name}"), format!("{x} must be a finite number in [{lo}, {hi}]"));
-        }
-    }
+    check_ranges(
+        origin,
+        |name| format!("volume.{name}"),
+        &[
+            ("alpha", v.alpha, 0.0, 10.0),
+            ("beta", v.beta, 0.1, 4.0),
+            ("placement", v.placement, 0.1, 0.95),
+            ("reach", v.reach, 0.1, 2.0),
+            ("fade_time", v.fade_time, 0.0, 10.0),
+            ("tolerance", v.tolerance, 1e-5, 0.5),
+        ],
+    )?;
     if !(1..=1024).contains(&v.max_bulges_per_object) {
         return bad("volume.max_bulges_per_object".into(), format!("{} must be in 1..=1024", v.max_bulges_per_object));
     }
@@ -142,17 +142,17 @@ pub fn validate(scene: &Scene, origin: &str) -> Result<(), SceneError> {
         }
         check_blend(m.blend_self).map_err(|msg| SceneError::Invalid { origin: origin.into(), field: f("blend_self"), msg })?;
         let co = m.cohesion;
-        for (name, v, lo, hi) in [
-            ("stiffness", co.stiffness, 0.0, 1e9),
-            ("max_force", co.max_force, 0.0, 1e12),
-            ("rest", co.rest, 0.05, 2.0),
-            ("cutoff", co.cutoff, 0.05, 2.0),
-            ("damping", co.damping, 0.0, 1e6),
-        ] {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                return bad(f(&format!("cohesion.{name}")), format!("{v} must be a finite number in [{lo}, {hi}]"));
-            }
-        }
+        check_ranges(
+            origin,
+            |name| f(&format!("cohesion.{name}")),
+            &[
+                ("stiffness", co.stiffness, 0.0, 1e9),
+                ("max_force", co.max_force, 0.0, 1e12),
+                ("rest", co.rest, 0.05, 2.0),
+                ("cutoff", co.cutoff, 0.05, 2.0),
+                ("damping", co.damping, 0.0, 1e6),
+            ],
+        )?;
         if co.cutoff <= co.rest {
             return bad(f("cohesion.cutoff"), format!("{} must exceed cohesion.rest ({})", co.cutoff, co.rest));
         }
@@ -188,6 +188,17 @@ pub fn validate(scene: &Scene, origin: &str) -> Result<(), SceneError> {
             if !known(m) {
                 return bad(format!("primitives[{k}].material"), format!("unknown material '{m}' (materials: {})", list()));
             }
+        }
+    }
+    Ok(())
+}
+
+/// Checks `(name, value, lo, hi)` entries: each value finite and in `[lo, hi]`; `field` names
+/// the entry in the error.
+fn check_ranges(origin: &str, field: impl Fn(&str) -> String, checks: &[(&str, f64, f64, f64)]) -> Result<(), SceneError> {
+    for &(name, x, lo, hi) in checks {
+        if !(x.is_finite() && x >= lo && x <= hi) {
+            return Err(SceneError::Invalid { origin: origin.to_string(), field: field(name), msg: format!("{x} must be a finite number in [{lo}, {hi}]") });
         }
     }
     Ok(())

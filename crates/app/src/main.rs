@@ -19,6 +19,10 @@ struct Cli {
     /// With no subcommand: the scene the desktop app opens (an embedded name or a .ron path).
     #[arg(long, value_name = "SCENE", default_value = app::DEFAULT_SCENE)]
     scene: String,
+    /// With no subcommand: the overlays the app starts with, comma-separated: seeds, axes,
+    /// bulges, graph, heat (or all, none).
+    #[arg(long, value_name = "LIST", default_value = "none")]
+    overlays: String,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -66,7 +70,9 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
-        None => app::launch(&cli.scene),
+        None => isoblob_render::Overlays::parse(&cli.overlays)
+            .map_err(|e| anyhow::anyhow!("--overlays: {e}"))
+            .and_then(|o| app::launch(&cli.scene, o)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

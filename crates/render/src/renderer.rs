@@ -44,6 +44,11 @@ pub struct Renderer {
     format: wgpu::TextureFormat,
     samples: u32,
     pipeline: wgpu::RenderPipeline,
+    /// The same without blending, for frames with no translucent triangle: a software
+    /// rasteriser then writes each pixel without reading it first.
+    opaque: wgpu::RenderPipeline,
+    /// Whether the prepared frame has a translucent triangle.
+    translucent: bool,
     globals: wgpu::Buffer,
     globals_group: wgpu::BindGroup,
     vertices: GrowBuffer,
@@ -84,7 +89,8 @@ impl Renderer {
             layout: &layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
         });
-        let pipeline = mesh_pipeline(device, &layout, target_format, samples);
+        let pipeline = mesh_pipeline(device, &layout, target_format, samples, Some(wgpu::BlendState::ALPHA_BLENDING));
+        let opaque = mesh_pipeline(device, &layout, target_format, samples, None);
         let heat = HeatMap::supported(device).then(|| HeatMap::new(device, &layout, target_format, samples));
         let srgb = target_format.is_srgb();
         let mesh = Mesh::new(srgb);
@@ -93,6 +99,8 @@ impl Renderer {
             format: target_format,
             samples,
             pipeline,
+            opaque,
+            translucent: false,
             globals,
             globals_group,
             vertices: GrowBuffer::new(device, "isoblob vertices", wgpu::BufferUsages::VERTEX, 1 << 16),
@@ -107,6 +115,13 @@ impl Renderer {
             clear: wgpu::Color { r: l[0] as f64, g: l[1] as f64, b: l[2] as f64, a: 1.0 },
             allocations: 0,
         }
+    }
+
+    /// The letterbox colour as this renderer writes it into its target (for a layer that
+    /// covers part of the letterbox and must match it).
+    pub fn letterbox_color(&self) -> wgpu::Color {
+        let c = self.mesh.color(palette::LETTERBOX, 1.0);
+        wgpu::Color { r: c[0] as f64, g: c[1] as f64, b: c[2] as f64, a: 1.0 }
     }
 
     /// The target format this renderer draws into.
@@ -174,6 +189,7 @@ impl Renderer {
         self.allocations += self.vertices.write(device, queue, bytemuck::cast_slice::<Vertex, u8>(&b.vertices)) as u64;
         self.allocations += self.indices.write(device, queue, bytemuck::cast_slice(&b.indices)) as u64;
         self.index_count = b.indices.len() as u32;
+        self.translucent = b.vertices.iter().any(|v| v.color[3] < 1.0);
         PrepareStats {
             vertices: b.vertices.len() as u32,
             indices: self.index_count,
@@ -211,7 +227,7 @@ impl Renderer {
             heat.draw(&mut pass);
         }
         if self.index_count > 0 {
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(if self.translucent || self.draw_heat { &self.pipeline } else { &self.opaque });
             pass.set_vertex_buffer(0, self.vertices.buffer().slice(..));
             pass.set_index_buffer(self.indices.buffer().slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..self.index_count, 0, 0..1);
@@ -233,7 +249,13 @@ fn msaa_target(device: &wgpu::Device, format: wgpu::TextureFormat, samples: u32,
     Msaa { view: texture.create_view(&Default::default()), size }
 }
 
-fn mesh_pipeline(device: &wgpu::Device, globals: &wgpu::BindGroupLayout, format: wgpu::TextureFormat, samples: u32) -> wgpu::RenderPipeline {
+fn mesh_pipeline(
+    device: &wgpu::Device,
+    globals: &wgpu::BindGroupLayout,
+    format: wgpu::TextureFormat,
+    samples: u32,
+    blend: Option<wgpu::BlendState>,
+) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("mesh.wgsl"),
         source: wgpu::ShaderSource::Wgsl(include_str!("../../../shaders/mesh.wgsl").into()),
@@ -265,7 +287,7 @@ fn mesh_pipeline(device: &wgpu::Device, globals: &wgpu::BindGroupLayout, format:
             compilation_options: Default::default(),
             targets: &[Some(wgpu::ColorTargetState {
                 format,
-                blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                blend,
                 write_mask: wgpu::ColorWrites::ALL,
             })],
         }),

@@ -1,5 +1,6 @@
 //! The window's wgpu side: the surface (egui-wgpu's preferred framebuffer format, vsync), the
-//! device, and per frame the world renderer into the surface texture, then egui over it.
+//! device, and per frame the world renderer into the surface texture, the side panel's cached
+//! layer copied over it (see `ui_layer`), then the rest of egui.
 
 use std::sync::Arc;
 
@@ -7,6 +8,8 @@ use anyhow::{anyhow, Context, Result};
 use isoblob_render::{PrepareStats, Renderer, View};
 use isoblob_sim::Frame;
 use winit::window::Window;
+
+use super::ui_layer::{split, PanelLayer, Split};
 
 /// MSAA samples of the world renderer: `ISOBLOB_MSAA` (1 or 4) when set, else 4 on a GPU and 1
 /// on a software rasteriser (lavapipe, llvmpipe), where resolving 4 samples costs more than
@@ -33,9 +36,11 @@ fn default_samples(info: &wgpu::AdapterInfo) -> u32 {
 
 /// What egui produced for one frame, ready to draw.
 pub struct UiPaint<'a> {
-    pub jobs: &'a [egui::ClippedPrimitive],
+    pub jobs: Vec<egui::ClippedPrimitive>,
     pub textures: &'a egui::TexturesDelta,
     pub pixels_per_point: f32,
+    /// Width of the side panel, in points (see `ui_layer`).
+    pub panel_width: f32,
 }
 
 /// Surface, device and both renderers.
@@ -46,6 +51,8 @@ pub struct Gpu {
     config: wgpu::SurfaceConfiguration,
     world: Renderer,
     egui: egui_wgpu::Renderer,
+    /// The panel's cached layer, when the surface can be copied into.
+    panel: Option<PanelLayer>,
     adapter: wgpu::AdapterInfo,
 }
 
@@ -75,8 +82,10 @@ impl Gpu {
         let caps = surface.get_capabilities(&adapter);
         let format = egui_wgpu::preferred_framebuffer_format(&caps.formats)
             .map_err(|e| anyhow!("the surface offers no format on adapter {}: {e}", info.name))?;
+        let copy_into = caps.usages.contains(wgpu::TextureUsages::COPY_DST);
+        let usage = if copy_into { wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST } else { wgpu::TextureUsages::RENDER_ATTACHMENT };
         let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            usage,
             format,
             width: size.width.max(1),
             height: size.height.max(1),
@@ -89,7 +98,8 @@ impl Gpu {
         surface.configure(&device, &config);
         let world = Renderer::with_samples(&device, format, msaa_samples(&info));
         let egui = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
-        Ok(Gpu { surface, device, queue, config, world, egui, adapter: info })
+        let panel = copy_into.then(PanelLayer::new);
+        Ok(Gpu { surface, device, queue, config, world, egui, panel, adapter: info })
     }
 
     pub fn adapter(&self) -> &wgpu::AdapterInfo {
@@ -99,6 +109,11 @@ impl Gpu {
     /// MSAA samples of the world renderer.
     pub fn samples(&self) -> u32 {
         self.world.samples()
+    }
+
+    /// Times the side panel's layer was drawn (0 without one).
+    pub fn panel_redraws(&self) -> u64 {
+        self.panel.as_ref().map_or(0, |l| l.redraws)
     }
 
     pub fn heat_supported(&self) -> bool {
@@ -139,17 +154,33 @@ impl Gpu {
         };
         let target = texture.texture.create_view(&wgpu::TextureViewDescriptor::default());
         let stats = self.world.prepare(&self.device, &self.queue, frame, view);
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("isoblob window") });
-        self.world.render(&mut encoder, &target);
-
         for (id, deltas) in &ui.textures.set {
             for delta in deltas {
                 self.egui.update_texture(&self.device, &self.queue, *id, delta);
             }
         }
-        let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: self.size(), pixels_per_point: ui.pixels_per_point };
-        let commands = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, ui.jobs, &screen);
-        {
+        let ppp = ui.pixels_per_point;
+        let [width, height] = self.size();
+        let panel_px = (((ui.panel_width + 1.0) * ppp).ceil() as u32).min(width);
+        let jobs = match self.panel.as_mut() {
+            Some(layer) if panel_px > 0 => {
+                let Split { panel, rest } = split(ui.jobs, ui.panel_width);
+                let background = self.world.letterbox_color();
+                let changed = !ui.textures.set.is_empty();
+                layer.update(&self.device, &self.queue, &mut self.egui, self.config.format, [panel_px, height], ppp, background, &panel, changed);
+                rest
+            }
+            _ => ui.jobs,
+        };
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("isoblob window") });
+        self.world.render(&mut encoder, &target);
+        if let Some(layer) = self.panel.as_ref().filter(|_| panel_px > 0) {
+            layer.copy_into(&mut encoder, &texture.texture);
+        }
+        let mut commands = Vec::new();
+        if !jobs.is_empty() {
+            let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [width, height], pixels_per_point: ppp };
+            commands = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, &jobs, &screen);
             let mut pass = encoder
                 .begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("egui"),
@@ -165,7 +196,7 @@ impl Gpu {
                     multiview_mask: None,
                 })
                 .forget_lifetime();
-            self.egui.render(&mut pass, ui.jobs, &screen);
+            self.egui.render(&mut pass, &jobs, &screen);
         }
         for id in &ui.textures.free {
             self.egui.free_texture(id);

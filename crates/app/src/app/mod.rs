@@ -13,6 +13,7 @@ pub mod panel;
 mod snapshot;
 pub mod state;
 pub mod stats;
+mod ui_layer;
 mod window;
 
 pub use input::WorldArea;
@@ -26,8 +27,8 @@ pub fn show(ui: &mut egui::Ui, state: &mut AppState) -> WorldArea {
     input::world_area(ui, state)
 }
 
-/// Opens the window on scene `source` (an embedded name or a `.ron` path) and runs until it
-/// is closed.
-pub fn launch(source: &str) -> anyhow::Result<()> {
-    window::run(source)
+/// Opens the window on scene `source` (an embedded name or a `.ron` path) with `overlays` on,
+/// and runs until it is closed.
+pub fn launch(source: &str, overlays: isoblob_render::Overlays) -> anyhow::Result<()> {
+    window::run(source, overlays)
 }

@@ -39,9 +39,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut AppState) {
             ui.separator();
             overlays(ui, state);
             ui.separator();
-            statistics(ui, state);
-            ui.separator();
-            area_plot(ui, state);
+            readout(ui, state);
             ui.separator();
             save(ui, state);
             ui.separator();
@@ -174,12 +172,47 @@ fn overlays(ui: &mut egui::Ui, state: &mut AppState) {
     });
 }
 
-fn statistics(ui: &mut egui::Ui, state: &mut AppState) {
+/// The statistics rows and the area plot's lines as last refreshed: they change every frame,
+/// and redrawing them at the frame rate would make the panel's texture (see `ui_layer`) change
+/// every frame too, for figures nobody can read at 60 Hz.
+#[derive(Default)]
+pub struct Readout {
+    /// egui time of the last refresh.
+    at: Option<f64>,
+    rows: Vec<(&'static str, String)>,
+    lines: Vec<(u32, Color32, Vec<[f64; 2]>)>,
+}
+
+/// Seconds between refreshes of the readout.
+pub const READOUT_PERIOD_S: f64 = 0.25;
+
+impl Readout {
+    /// Refreshes from the state when `READOUT_PERIOD_S` has passed since the last time (or
+    /// never was), or when `force`.
+    fn refresh(&mut self, state: &AppState, now: f64, force: bool) {
+        if !force && self.at.is_some_and(|t| now - t < READOUT_PERIOD_S && now >= t) {
+            return;
+        }
+        self.at = Some(now);
+        self.rows = statistics_rows(state);
+        let materials = state.world().frame().materials;
+        self.lines = state
+            .history()
+            .thinned(PLOT_POINTS, PLOT_TOLERANCE)
+            .map(|(id, material, points)| {
+                let base = materials.get(material as usize).map_or((0.5, 0.5, 0.5), |m| m.color);
+                (id, color(palette::object_shade(base, id)), points)
+            })
+            .collect();
+    }
+}
+
+fn statistics_rows(state: &AppState) -> Vec<(&'static str, String)> {
     let s = &state.stats;
     let m = &s.last;
     let f = state.world().frame();
     let frame_ms = s.frame_ms.mean();
-    let rows = [
+    vec![
         ("frame", format!("{frame_ms:.1} ms ({:.0} fps)", if frame_ms > 0.0 { 1e3 / frame_ms } else { 0.0 })),
         ("simulation", format!("{:.2} ms/step, {:.1} steps/frame", s.step_ms.mean(), s.steps_per_frame.mean())),
         ("rendering (CPU)", format!("{:.2} ms world, {:.2} ms UI", s.prepare_ms.mean(), s.ui_ms.mean())),
@@ -189,19 +222,24 @@ fn statistics(ui: &mut egui::Ui, state: &mut AppState) {
         ("field evals/seed", format!("{:.2} mean, {} max", m.evals_per_seed_mean, m.evals_per_seed_max)),
         ("area error", format!("{:.2}% now, {:.2}% largest", 100.0 * m.area_error_max, 100.0 * s.area_error_seen)),
         ("triangles", s.triangles.to_string()),
-    ];
+    ]
+}
+
+/// The statistics and the area plot, from the readout (refreshed first when it is due; at
+/// once while paused, so a single step shows its figures).
+fn readout(ui: &mut egui::Ui, state: &mut AppState) {
+    let now = ui.input(|i| i.time);
+    let mut r = std::mem::take(&mut state.readout);
+    r.refresh(state, now, state.paused());
     egui::Grid::new("isoblob stats").num_columns(2).striped(true).show(ui, |ui| {
-        for (name, value) in rows {
-            ui.label(name);
-            ui.label(value);
+        for (name, value) in &r.rows {
+            ui.label(*name);
+            ui.label(value.as_str());
             ui.end_row();
         }
     });
-}
-
-fn area_plot(ui: &mut egui::Ui, state: &mut AppState) {
+    ui.separator();
     ui.label(format!("Area / rest area, last {SPAN_S:.0} s"));
-    let materials = state.world().frame().materials;
     Plot::new("isoblob area")
         .height(150.0)
         .allow_zoom(false)
@@ -212,11 +250,13 @@ fn area_plot(ui: &mut egui::Ui, state: &mut AppState) {
         .include_y(1.05)
         .show(ui, |plot| {
             plot.hline(HLine::new("rest", 1.0).color(Color32::GRAY).style(LineStyle::dashed_loose()));
-            for (id, material, points) in state.history().thinned(PLOT_POINTS, PLOT_TOLERANCE) {
-                let base = materials.get(material as usize).map_or((0.5, 0.5, 0.5), |m| m.color);
-                plot.line(Line::new(format!("object {id}"), points).color(color(palette::object_shade(base, id))));
+            for (id, c, points) in &r.lines {
+                // no min/max band: the thinned lines have too few points per column for it,
+                // and its fill between columns would paint a dip as a solid wedge
+                plot.line(Line::new(format!("object {id}"), points.clone()).color(*c).allow_band(false));
             }
         });
+    state.readout = r;
 }
 
 fn save(ui: &mut egui::Ui, state: &mut AppState) {

@@ -91,6 +91,8 @@ pub struct AppState {
     quit: bool,
     pub stats: Stats,
     history: AreaHistory,
+    /// What the panel last showed of the statistics and the area plot.
+    pub(crate) readout: super::panel::Readout,
 }
 
 impl AppState {
@@ -124,6 +126,7 @@ impl AppState {
             quit: false,
             stats: Stats::default(),
             history: AreaHistory::default(),
+            readout: Default::default(),
         };
         state.restarted();
         Ok(state)

@@ -25,9 +25,10 @@ const INITIAL_SIZE: LogicalSize<f64> = LogicalSize::new(1400.0, 900.0);
 /// Seconds between the frame-rate lines of the end-to-end log.
 const E2E_FPS_EVERY_S: f64 = 2.0;
 
-/// Opens the window on scene `source` and runs until it is closed.
-pub fn run(source: &str) -> Result<()> {
-    let state = AppState::new(source, WorldOptions::default())?;
+/// Opens the window on scene `source` with `overlays` on and runs until it is closed.
+pub fn run(source: &str, overlays: isoblob_render::Overlays) -> Result<()> {
+    let mut state = AppState::new(source, WorldOptions::default())?;
+    state.overlays = overlays;
     let event_loop = EventLoop::new().context("cannot open a window (no display? set DISPLAY, or run under Xvfb)")?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App { state, running: None, error: None };
@@ -49,6 +50,16 @@ struct App {
     error: Option<anyhow::Error>,
 }
 
+/// What the last UI run produced.
+struct LastUi {
+    at: Instant,
+    jobs: Vec<egui::ClippedPrimitive>,
+    area: Option<super::WorldArea>,
+    pixels_per_point: f32,
+    /// When egui asked to run again (an animation, a tooltip's delay).
+    repaint_at: Instant,
+}
+
 /// The open window, its GPU side and egui.
 struct Running {
     // Dropped in this order: the surface (in `gpu`) before the window it draws into.
@@ -58,6 +69,10 @@ struct Running {
     last_frame: Instant,
     /// The scene the title names.
     title_source: String,
+    /// The last UI run's output, drawn again on frames that skip the UI (see [`Running::frame`]).
+    last_ui: Option<LastUi>,
+    /// An input event arrived since the last UI run.
+    ui_dirty: bool,
     /// Frames and time since the last frame-rate line of the end-to-end log.
     e2e_frames: u32,
     e2e_since: Instant,
@@ -80,6 +95,8 @@ impl ApplicationHandler for App {
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let Some(r) = self.running.as_mut() else { return };
         let response = r.egui.on_window_event(&r.window, &event);
+        // egui-winit asks to repaint for every RedrawRequested, which this loop sends itself
+        r.ui_dirty |= response.repaint && !matches!(event, WindowEvent::RedrawRequested);
         match event {
             WindowEvent::CloseRequested => {
                 if self.state.request_quit() {
@@ -136,7 +153,7 @@ impl Running {
         );
         e2e::log(format_args!("window {} {} scale {} scene {}", gpu.size()[0], gpu.size()[1], window.scale_factor(), state.source()));
         let now = Instant::now();
-        Ok(Running { gpu, egui, window, last_frame: now, title_source: state.source().to_string(), e2e_frames: 0, e2e_since: now })
+        Ok(Running { gpu, egui, window, last_frame: now, title_source: state.source().to_string(), last_ui: None, ui_dirty: true, e2e_frames: 0, e2e_since: now })
     }
 
     /// One frame: UI, simulation, drawing.
@@ -145,25 +162,44 @@ impl Running {
         let real_s = (now - self.last_frame).as_secs_f64();
         self.last_frame = now;
 
-        let ui_start = Instant::now();
-        let input = self.egui.take_egui_input(&self.window);
-        let ctx = self.egui.egui_ctx().clone();
-        let mut area = None;
-        let output = ctx.run_ui(input, |ui| area = Some(super::show(ui, state)));
-        self.egui.handle_platform_output(&self.window, output.platform_output);
-        let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
-        let ui_ms = ui_start.elapsed().as_secs_f64() * 1e3;
+        // The UI runs when an input event arrived, when egui asked for it, or when the panel's
+        // readout is due; otherwise its last output is drawn again (egui's layout and
+        // tessellation take 2-4 ms a frame, for a panel that did not change).
+        let due = self.last_ui.as_ref().is_none_or(|l| {
+            now >= l.repaint_at || (now - l.at).as_secs_f64() >= super::panel::READOUT_PERIOD_S
+        });
+        let mut textures = egui::TexturesDelta::default();
+        let mut ui_ms = None;
+        if self.ui_dirty || due {
+            let ui_start = Instant::now();
+            let input = self.egui.take_egui_input(&self.window);
+            let ctx = self.egui.egui_ctx().clone();
+            let mut area = None;
+            let output = ctx.run_ui(input, |ui| area = Some(super::show(ui, state)));
+            self.egui.handle_platform_output(&self.window, output.platform_output);
+            let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
+            let delay = output.viewport_output.get(&egui::ViewportId::ROOT).map_or(std::time::Duration::ZERO, |v| v.repaint_delay);
+            let repaint_at = now.checked_add(delay).unwrap_or(now + std::time::Duration::from_secs(3600));
+            textures = output.textures_delta;
+            self.last_ui = Some(LastUi { at: now, jobs, area, pixels_per_point: output.pixels_per_point, repaint_at });
+            self.ui_dirty = false;
+            ui_ms = Some(ui_start.elapsed().as_secs_f64() * 1e3);
+        }
+        let last = self.last_ui.as_ref().expect("the UI ran at least once");
+        let (jobs, area, pixels_per_point) = (last.jobs.clone(), last.area, last.pixels_per_point);
 
-        let steps = state.advance(real_s);
         if self.title_source != state.source() {
             self.title_source = state.source().to_string();
             self.window.set_title(&format!("isoblob - {}", self.title_source));
         }
+        // Drawn before the simulation advances: the rasteriser (on a software adapter, threads
+        // of this process) draws this frame while the next steps run.
         let view = View { size_px: self.gpu.size(), area: area.map(|a| a.px), overlays: state.overlays };
-        let ui = UiPaint { jobs: &jobs, textures: &output.textures_delta, pixels_per_point: output.pixels_per_point };
+        let ui = UiPaint { jobs, textures: &textures, pixels_per_point, panel_width: super::panel::PANEL_WIDTH };
         if let Some(stats) = self.gpu.draw(&self.window, &state.world().frame(), &view, ui) {
-            state.record_render(RenderTimes { prepare_ms: stats.cpu_ms, ui_ms, triangles: stats.indices / 3 });
+            state.record_render(RenderTimes { prepare_ms: stats.cpu_ms, ui_ms: ui_ms.unwrap_or(0.0), triangles: stats.indices / 3 });
         }
+        let steps = state.advance(real_s);
         state.record_frame(real_s * 1e3, steps);
         self.log_rate(state);
     }
@@ -178,11 +214,12 @@ impl Running {
         if elapsed >= E2E_FPS_EVERY_S {
             let s = &state.stats;
             e2e::log(format_args!(
-                "fps {:.1} step_ms {:.3} prepare_ms {:.3} ui_ms {:.3}",
+                "fps {:.1} step_ms {:.3} prepare_ms {:.3} ui_ms {:.3} panel_redraws {}",
                 self.e2e_frames as f64 / elapsed,
                 s.step_ms.mean(),
                 s.prepare_ms.mean(),
-                s.ui_ms.mean()
+                s.ui_ms.mean(),
+                self.gpu.panel_redraws()
             ));
             self.e2e_frames = 0;
             self.e2e_since = Instant::now();

@@ -84,12 +84,13 @@ impl Neighbours {
         &self.list[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
-    /// Rebuilds the lists from the grid.
-    pub fn rebuild(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32]) {
+    /// Rebuilds the lists of the first `owners` primitives (those that carry seeds; bulges
+    /// appear in lists but need none of their own) from the grid of all of them.
+    pub fn rebuild(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize) {
         self.start.clear();
         self.list.clear();
         self.start.push(0);
-        for (i, &c) in centres.iter().enumerate() {
+        for (i, &c) in centres.iter().enumerate().take(owners) {
             let first = self.list.len();
             grid.for_each_near(c, |j| {
                 let reach = radii[i] + radii[j as usize];
@@ -123,7 +124,7 @@ mod tests {
         let mut g = Grid::default();
         g.rebuild(&centres, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0);
         let mut nb = Neighbours::default();
-        nb.rebuild(&g, &centres, &radii, &objects);
+        nb.rebuild(&g, &centres, &radii, &objects, 300);
         for i in 0..300 {
             let mut brute: Vec<u32> = (0..300u32)
                 .filter(|&j| (centres[j as usize] - centres[i]).length() < radii[i] + radii[j as usize])

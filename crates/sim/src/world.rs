@@ -453,7 +453,7 @@ impl World {
         let r_max = self.prims.radius.iter().copied().fold(0.0, f64::max);
         let margin = DVec2::splat(r_max);
         self.grid.rebuild(&self.prims.pos, -margin, self.size + margin, 2.0 * r_max.max(1.0));
-        self.nbrs.rebuild(&self.grid, &self.prims.pos, &self.prims.radius, &self.prims.object);
+        self.nbrs.rebuild(&self.grid, &self.prims.pos, &self.prims.radius, &self.prims.object, self.bodies);
         m.phase_ms.neighbours += ms(t);
     }
 

@@ -33,6 +33,9 @@ pub struct Boundaries {
     runs: Vec<Run>,
     pairs: Vec<(f64, u32, u32)>,
     next: Vec<u32>,
+    open: Vec<u32>,
+    claimed: Vec<bool>,
+    done: Vec<bool>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -46,11 +49,11 @@ struct Run {
 impl Boundaries {
     /// Rebuilds the loops of every object. `members` lists each object's body primitives
     /// (ascending), as `(object id, primitives)`. Returns nothing; read `loops`.
-    pub fn rebuild(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], members: &[(u32, Vec<u32>)]) {
+    pub fn rebuild<'a>(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], members: impl IntoIterator<Item = (u32, &'a [u32])>) {
         self.points.clear();
         self.loops.clear();
         for (object, list) in members {
-            self.add_object(prims, seeds, n, axes, *object, list);
+            self.add_object(prims, seeds, n, axes, object, list);
         }
     }
 
@@ -90,7 +93,9 @@ impl Boundaries {
                 prims.pos[r.prim as usize] + axes[k] * seeds[r.prim as usize * n + k].t
             };
             // Stitch open runs: end of a -> start of b, nearest first.
-            let open: Vec<u32> = (0..self.runs.len() as u32).filter(|&r| !self.runs[r as usize].closed).collect();
+            let mut open = std::mem::take(&mut self.open);
+            open.clear();
+            open.extend((0..self.runs.len() as u32).filter(|&r| !self.runs[r as usize].closed));
             self.pairs.clear();
             for &a in &open {
                 let ra = self.runs[a as usize];
@@ -102,10 +107,13 @@ impl Boundaries {
                     }
                 }
             }
-            self.pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+            // (distance, a, b) is unique: the unstable sort orders as a stable one would, in place
+            self.pairs.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
             self.next.clear();
             self.next.resize(self.runs.len(), u32::MAX);
-            let mut claimed = vec![false; self.runs.len()];
+            let mut claimed = std::mem::take(&mut self.claimed);
+            claimed.clear();
+            claimed.resize(self.runs.len(), false);
             for &(_, a, b) in &self.pairs {
                 if self.next[a as usize] == u32::MAX && !claimed[b as usize] {
                     self.next[a as usize] = b;
@@ -120,7 +128,9 @@ impl Boundaries {
                 }
             }
             // Walk loops.
-            let mut done = vec![false; self.runs.len()];
+            let mut done = std::mem::take(&mut self.done);
+            done.clear();
+            done.resize(self.runs.len(), false);
             for r0 in 0..self.runs.len() {
                 if done[r0] {
                     continue;
@@ -161,6 +171,9 @@ impl Boundaries {
                 let len = self.points.len() as u32 - start;
                 self.loops.push(BoundaryLoop { object, start, len, area });
             }
+            self.open = open;
+            self.claimed = claimed;
+            self.done = done;
         }
     }
 

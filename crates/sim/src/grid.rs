@@ -13,6 +13,8 @@ pub struct Grid {
     ny: usize,
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Next free slot per cell while filling (reused).
+    fill: Vec<u32>,
 }
 
 impl Grid {
@@ -36,12 +38,15 @@ impl Grid {
         }
         self.items.clear();
         self.items.resize(centres.len(), 0);
-        let mut fill: Vec<u32> = self.start[..ncell].to_vec();
+        let mut fill = std::mem::take(&mut self.fill);
+        fill.clear();
+        fill.extend_from_slice(&self.start[..ncell]);
         for (i, &c) in centres.iter().enumerate() {
             let k = self.cell_of(c);
             self.items[fill[k] as usize] = i as u32;
             fill[k] += 1;
         }
+        self.fill = fill;
     }
 
     fn coords(&self, p: DVec2) -> (usize, usize) {

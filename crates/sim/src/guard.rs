@@ -5,12 +5,11 @@
 //! primitive stops (its velocity is zeroed). The world never holds a non-finite value, and
 //! the metrics say which primitive was caught and why.
 
-use std::collections::BTreeMap;
 
 use glam::DVec2;
 
 use crate::state::{Primitives, Seed};
-use crate::volume::Controller;
+use crate::volume::Controllers;
 use crate::world::World;
 
 /// Speed above which a step is taken to have blown up.
@@ -56,7 +55,7 @@ pub(crate) struct Snapshot {
     seeds: Vec<Seed>,
     loads: Vec<f64>,
     core_rate: Vec<f64>,
-    controllers: BTreeMap<u32, Controller>,
+    controllers: Controllers,
     next_object: u32,
 }
 

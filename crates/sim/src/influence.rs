@@ -4,8 +4,6 @@
 //! fusions fall out of it. Object ids stay stable: each new component takes the old id that
 //! most of its primitives carried.
 
-use std::collections::BTreeMap;
-
 /// Union-find with path halving and union by size.
 #[derive(Clone, Debug, Default)]
 pub struct UnionFind {
@@ -44,29 +42,71 @@ impl UnionFind {
     }
 }
 
+/// Reused buffers of [`assign_object_ids`] (the step allocates nothing once they have grown).
+#[derive(Clone, Debug, Default)]
+pub struct IdScratch {
+    /// Each primitive's component root.
+    root: Vec<u32>,
+    /// `(root, old id)` of every primitive, sorted: the votes.
+    votes: Vec<(u32, u32)>,
+    /// Per component: `(root, size, first vote, end of votes)`, by ascending root.
+    comps: Vec<(u32, u32, u32, u32)>,
+    /// Each vote run as `(old id, count)`, grouped by component.
+    runs: Vec<(u32, u32)>,
+    /// `taken[id] == stamp`: id already given this time.
+    taken: Vec<u32>,
+    stamp: u32,
+    /// New id by component root.
+    id_of: Vec<u32>,
+}
+
 /// Gives each component an object id: a component keeps the old id most of its members had
 /// (ties to the smaller id; larger components choose first), other components get fresh ids
 /// from `next_id`. Writes the ids into `object` and returns how many components there are.
-pub fn assign_object_ids(uf: &mut UnionFind, object: &mut [u32], next_id: &mut u32) -> usize {
+pub fn assign_object_ids(uf: &mut UnionFind, object: &mut [u32], next_id: &mut u32, x: &mut IdScratch) -> usize {
     let n = object.len();
-    // component root -> (members, votes for old ids)
-    let mut comps: BTreeMap<u32, (u32, BTreeMap<u32, u32>)> = BTreeMap::new();
-    for i in 0..n {
+    x.root.clear();
+    x.votes.clear();
+    for (i, &old) in object.iter().enumerate() {
         let root = uf.find(i as u32);
-        let e = comps.entry(root).or_default();
-        e.0 += 1;
-        *e.1.entry(object[i]).or_default() += 1;
+        x.root.push(root);
+        x.votes.push((root, old));
     }
-    // order: larger first, then by root (the smallest member index is not needed: roots are deterministic)
-    let mut order: Vec<(u32, u32)> = comps.iter().map(|(&root, c)| (root, c.0)).collect();
-    order.sort_by_key(|&(root, size)| (std::cmp::Reverse(size), root));
-    let mut taken = std::collections::BTreeSet::new();
-    let mut id_of: BTreeMap<u32, u32> = BTreeMap::new();
-    for &(root, _) in &order {
-        let votes = &comps[&root].1;
+    x.votes.sort_unstable();
+    // components by ascending root, each with its votes by ascending old id
+    x.comps.clear();
+    x.runs.clear();
+    let mut k = 0;
+    while k < x.votes.len() {
+        let root = x.votes[k].0;
+        let first = x.runs.len() as u32;
+        let mut size = 0;
+        while k < x.votes.len() && x.votes[k].0 == root {
+            let id = x.votes[k].1;
+            let mut count = 0;
+            while k < x.votes.len() && x.votes[k] == (root, id) {
+                count += 1;
+                k += 1;
+            }
+            x.runs.push((id, count));
+            size += count;
+        }
+        x.comps.push((root, size, first, x.runs.len() as u32));
+    }
+    // larger first, then by root (roots are deterministic)
+    x.comps.sort_unstable_by_key(|&(root, size, _, _)| (std::cmp::Reverse(size), root));
+    x.stamp = x.stamp.wrapping_add(1);
+    if x.stamp == 0 {
+        x.taken.iter_mut().for_each(|t| *t = 0);
+        x.stamp = 1;
+    }
+    x.id_of.resize(n, 0);
+    for c in 0..x.comps.len() {
+        let (root, _, first, end) = x.comps[c];
         let mut best: Option<(u32, u32)> = None;
-        for (&id, &count) in votes {
-            if !taken.contains(&id) && best.is_none_or(|(_, c)| count > c) {
+        for &(id, count) in &x.runs[first as usize..end as usize] {
+            let taken = x.taken.get(id as usize).is_some_and(|&t| t == x.stamp);
+            if !taken && best.is_none_or(|(_, c)| count > c) {
                 best = Some((id, count));
             }
         }
@@ -78,13 +118,17 @@ pub fn assign_object_ids(uf: &mut UnionFind, object: &mut [u32], next_id: &mut u
                 id
             }
         };
-        taken.insert(id);
-        id_of.insert(root, id);
+        if x.taken.len() <= id as usize {
+            // grows only when a new id is first given out
+            x.taken.resize(id as usize + 1, 0);
+        }
+        x.taken[id as usize] = x.stamp;
+        x.id_of[root as usize] = id;
     }
-    for i in 0..n {
-        object[i] = id_of[&uf.find(i as u32)];
+    for (o, &root) in object.iter_mut().zip(&x.root) {
+        *o = x.id_of[root as usize];
     }
-    comps.len()
+    x.comps.len()
 }
 
 #[cfg(test)]
@@ -100,7 +144,8 @@ mod tests {
         uf.union(3, 4);
         let mut obj = vec![7, 7, 9, 9, 9];
         let mut next = 10;
-        assert_eq!(assign_object_ids(&mut uf, &mut obj, &mut next), 2);
+        let mut x = IdScratch::default();
+        assert_eq!(assign_object_ids(&mut uf, &mut obj, &mut next, &mut x), 2);
         assert_eq!(obj[0], obj[1]);
         assert_eq!(obj[1], obj[2]);
         assert_ne!(obj[3], obj[0]);
@@ -110,7 +155,7 @@ mod tests {
         uf.reset(5);
         uf.union(0, 1);
         uf.union(3, 4);
-        assert_eq!(assign_object_ids(&mut uf, &mut obj, &mut next), 3);
+        assert_eq!(assign_object_ids(&mut uf, &mut obj, &mut next, &mut x), 3);
         assert_eq!((obj[0], obj[1], obj[2], obj[3]), (7, 7, 10, 9));
     }
 }

@@ -6,7 +6,7 @@ use glam::DVec2;
 pub const NONE: u32 = u32::MAX;
 
 /// All primitives: body primitives first (they carry seeds), bulges after them.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub struct Primitives {
     /// Stable identity, kept across removals and saves.
     pub id: Vec<u32>,
@@ -23,6 +23,28 @@ pub struct Primitives {
     pub object: Vec<u32>,
     /// For a bulge, the index of its parent body primitive; `NONE` for body primitives.
     pub bulge_of: Vec<u32>,
+}
+
+/// By hand so that `clone_from` (the step guard's snapshot, every step) reuses each array's
+/// memory; the derived one allocates them all anew.
+impl Clone for Primitives {
+    fn clone(&self) -> Self {
+        let mut p = Primitives::default();
+        p.clone_from(self);
+        p
+    }
+
+    fn clone_from(&mut self, s: &Self) {
+        self.id.clone_from(&s.id);
+        self.pos.clone_from(&s.pos);
+        self.vel.clone_from(&s.vel);
+        self.mass.clone_from(&s.mass);
+        self.radius.clone_from(&s.radius);
+        self.strength.clone_from(&s.strength);
+        self.material.clone_from(&s.material);
+        self.object.clone_from(&s.object);
+        self.bulge_of.clone_from(&s.bulge_of);
+    }
 }
 
 impl Primitives {

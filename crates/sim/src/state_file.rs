@@ -151,7 +151,7 @@ impl World {
             primitives,
             objects: self.objects.iter().map(|o| SavedObject { id: o.id, area: o.area, primitives: o.bodies.iter().map(|&i| p.id[i as usize]).collect() }).collect(),
             seeds,
-            controllers: self.controllers.iter().map(|(&object, c)| SavedController { object, gain: c.gain, sensitivity: c.sensitivity }).collect(),
+            controllers: self.controllers.iter().map(|(object, c)| SavedController { object, gain: c.gain, sensitivity: c.sensitivity }).collect(),
         }
     }
 

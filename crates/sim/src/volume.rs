@@ -79,7 +79,8 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, out: &mut Vec<Site>, scra
             scratch.push((fan * dtheta, d * dtheta / r, k, len));
         }
     }
-    scratch.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)));
+    // (loss, first seed) is unique: the unstable sort orders as a stable one would, in place
+    scratch.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)));
     scratch.truncate(MAX_RUNS_PER_PRIMITIVE);
     for &(fan, d, k, len) in scratch.iter() {
         for side in [(k + n - 1) % n, (k + len) % n] {
@@ -122,6 +123,54 @@ pub struct Controller {
 impl Default for Controller {
     fn default() -> Self {
         Controller { gain: INITIAL_GAIN, sensitivity: INITIAL_SENSITIVITY }
+    }
+}
+
+/// The controllers of the objects that have one, sorted by object id. A sorted vector rather
+/// than a map: the step guard copies it into its snapshot every step, and a vector's copy
+/// reuses the snapshot's memory.
+#[derive(Debug, Default, PartialEq)]
+pub struct Controllers(Vec<(u32, Controller)>);
+
+impl Clone for Controllers {
+    fn clone(&self) -> Self {
+        Controllers(self.0.clone())
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.0.clone_from(&source.0);
+    }
+}
+
+impl Controllers {
+    /// Object `id`'s controller, made with the initial gain if it has none yet.
+    pub fn get_or_insert(&mut self, id: u32) -> &mut Controller {
+        let k = match self.0.binary_search_by_key(&id, |e| e.0) {
+            Ok(k) => k,
+            Err(k) => {
+                self.0.insert(k, (id, Controller::default()));
+                k
+            }
+        };
+        &mut self.0[k].1
+    }
+
+    pub fn get_mut(&mut self, id: u32) -> Option<&mut Controller> {
+        self.0.binary_search_by_key(&id, |e| e.0).ok().map(|k| &mut self.0[k].1)
+    }
+
+    pub fn insert(&mut self, id: u32, c: Controller) {
+        *self.get_or_insert(id) = c;
+    }
+
+    /// Keeps the controllers of the objects `keep` says yes to.
+    pub fn retain(&mut self, mut keep: impl FnMut(u32) -> bool) {
+        self.0.retain(|e| keep(e.0));
+    }
+
+    /// `(object id, controller)` in ascending id.
+    pub fn iter(&self) -> impl Iterator<Item = (u32, &Controller)> {
+        self.0.iter().map(|(id, c)| (*id, c))
     }
 }
 

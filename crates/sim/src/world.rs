@@ -34,7 +34,6 @@
 //! - `n_cfl = ceil(h v_max / (solver.cfl r_min))`: no centre moves more than a quarter of its
 //!   visible radius in a substep.
 
-use std::collections::BTreeMap;
 use std::time::Instant;
 
 use glam::DVec2;
@@ -45,13 +44,13 @@ use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
 use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics};
 use crate::grid::{Grid, Neighbours};
 use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
-use crate::influence::{assign_object_ids, UnionFind};
+use crate::influence::{assign_object_ids, IdScratch, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
 use crate::migrate::{migrate_primitive, Ctx, Pass, PrimOut, Touching};
 use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
-use crate::volume::{bulge_position, find_sites, paper_strength, Controller, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
+use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
 use crate::scene_file::{validate, SceneError};
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 
@@ -108,12 +107,20 @@ pub struct World {
     pub(crate) fade_controlled: f64,
     /// Rest area share of each body primitive.
     pub(crate) rest_share: Vec<f64>,
-    pub(crate) controllers: BTreeMap<u32, Controller>,
+    pub(crate) controllers: Controllers,
     pub(crate) sites: Vec<Site>,
     pub(crate) site_scratch: Vec<(f64, f64, usize, usize)>,
     /// For each bulge (index - bodies): its site and its paper-mode strength.
     pub(crate) bulge_sites: Vec<(Site, f64)>,
     pub(crate) affected: Vec<bool>,
+    /// Bulges placed so far on each body primitive in this update (their id slot).
+    pub(crate) bulge_slots: Vec<u32>,
+    pub(crate) bulge_scratch: BulgeScratch,
+    pub(crate) id_scratch: IdScratch,
+    /// `rebuild_objects`' order of primitives.
+    pub(crate) object_order: Vec<u32>,
+    /// Contact pieces of the last substep by (object, what it touches, piece), for the frame.
+    pub(crate) contact_scratch: Vec<(u32, Touching, u32, DVec2, f64)>,
     pub(crate) area_scratch: Boundaries,
     pub(crate) snapshot: Snapshot,
 }
@@ -225,11 +232,16 @@ impl World {
             fade_paper: (scene.volume.mode == VolumeMode::Paper) as u8 as f64,
             fade_controlled: (scene.volume.mode == VolumeMode::Controlled) as u8 as f64,
             rest_share: vec![0.0; bodies],
-            controllers: BTreeMap::new(),
+            controllers: Controllers::default(),
             sites: Vec::new(),
             site_scratch: Vec::new(),
             bulge_sites: Vec::new(),
             affected: vec![false; bodies],
+            bulge_slots: Vec::new(),
+            bulge_scratch: BulgeScratch::default(),
+            id_scratch: IdScratch::default(),
+            object_order: Vec::new(),
+            contact_scratch: Vec::new(),
             area_scratch: Boundaries::default(),
             snapshot: Snapshot::default(),
             scene,
@@ -500,6 +512,15 @@ impl World {
         if self.fade_paper <= 0.0 && self.fade_controlled <= 0.0 {
             return;
         }
+        // the per-object buffers are the world's, lent out for the update and given back
+        let mut s = std::mem::take(&mut self.bulge_scratch);
+        self.bulge_update(m, &mut s);
+        self.bulge_scratch = s;
+    }
+
+    fn bulge_update(&mut self, m: &mut StepMetrics, scratch: &mut BulgeScratch) {
+        let BulgeScratch { objects: per_object, last, best } = scratch;
+        per_object.clear();
         let t = Instant::now();
         let n = self.n_seeds;
         self.sites.clear();
@@ -512,14 +533,15 @@ impl World {
             return;
         }
         let object = &self.prims.object;
-        self.sites.sort_by(|a, b| {
+        // (object, loss, parent, seed) is unique: the unstable sort orders as a stable one would
+        self.sites.sort_unstable_by(|a, b| {
             object[a.parent as usize].cmp(&object[b.parent as usize]).then(b.fan.total_cmp(&a.fan)).then(a.parent.cmp(&b.parent)).then(a.k.cmp(&b.k))
         });
         // per object: bound the count, measure the bulge-free area, place
-        let mut per_object: Vec<ObjectBulges> = Vec::new();
         let mut k = 0;
         let (v, fp, fc) = (self.volume, self.fade_paper, self.fade_controlled);
-        let mut slot: BTreeMap<u32, u32> = BTreeMap::new();
+        self.bulge_slots.clear();
+        self.bulge_slots.resize(self.bodies, 0);
         while k < self.sites.len() {
             let obj = self.prims.object[self.sites[k].parent as usize];
             let mut e = k;
@@ -527,21 +549,23 @@ impl World {
                 e += 1;
             }
             let keep = (e - k).min(v.max_bulges_per_object as usize);
-            let bodies: Vec<u32> = self.objects.iter().find(|o| o.id == obj).map(|o| o.bodies.clone()).unwrap_or_default();
+            let index = self.objects.iter().position(|o| o.id == obj);
+            let bodies: &[u32] = index.map_or(&[], |x| &self.objects[x].bodies);
             let rest: f64 = bodies.iter().map(|&i| self.rest_share[i as usize]).sum();
-            let area0 = if fc > 0.0 { self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &bodies) } else { 0.0 };
-            let gain = self.controllers.entry(obj).or_default().gain;
+            let area0 = if fc > 0.0 { self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, bodies) } else { 0.0 };
+            let gain = self.controllers.get_or_insert(obj).gain;
             let first = self.prims.len();
             let mut loss = 0.0;
-            for site in self.sites[k..k + keep].to_vec() {
+            for s_index in k..k + keep {
+                let site = self.sites[s_index];
                 let p = site.parent as usize;
                 let reach = v.reach * self.prims.radius[p];
                 let sp = paper_strength(&site, v.alpha, v.beta, v.placement, reach);
                 let strength = (fp * sp + if fc > 0.0 { gain * site.fan / self.rest_share[p] } else { 0.0 }).min(MAX_STRENGTH);
                 loss += site.fan;
-                let s = slot.entry(site.parent).or_insert(0);
+                let slot = self.bulge_slots[p];
                 self.prims.push(Primitive {
-                    id: BULGE_ID_BASE + 8 * self.prims.id[p] + *s,
+                    id: BULGE_ID_BASE + 8 * self.prims.id[p] + slot,
                     pos: bulge_position(self.prims.pos[p], self.axes[site.k as usize], &site, v.placement),
                     vel: self.prims.vel[p],
                     mass: 0.0,
@@ -551,10 +575,10 @@ impl World {
                     object: obj,
                     bulge_of: site.parent,
                 });
-                *s += 1;
+                self.bulge_slots[p] += 1;
                 self.bulge_sites.push((site, sp));
             }
-            per_object.push(ObjectBulges { object: obj, bodies, first, end: self.prims.len(), loss, area0, rest });
+            per_object.push(ObjectBulges { object: obj, index, first, end: self.prims.len(), loss, area0, rest });
             k = e;
         }
         m.phase_ms.volume += ms(t);
@@ -567,8 +591,10 @@ impl World {
         }
         // correction passes: a safeguarded Newton (secant once two measurements exist) on each
         // object's gain, backtracking half-way when a pass made the error worse
-        let mut last: Vec<Option<(f64, f64)>> = vec![None; per_object.len()]; // (gain, area) measured
-        let mut best: Vec<(f64, f64)> = vec![(f64::INFINITY, 0.0); per_object.len()]; // (|error|, gain)
+        last.clear();
+        last.resize(per_object.len(), None);
+        best.clear();
+        best.resize(per_object.len(), (f64::INFINITY, 0.0));
         let mut final_best = true;
         for pass in 0..=MAX_CORRECTIONS {
             let t = Instant::now();
@@ -578,9 +604,10 @@ impl World {
                 if loss <= 0.0 {
                     continue;
                 }
-                let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &ob.bodies);
+                let bodies: &[u32] = ob.index.map_or(&[], |x| &self.objects[x].bodies);
+                let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, bodies);
                 let target = area0 + fc * (rest - area0);
-                let c = self.controllers.get_mut(&obj).expect("inserted above");
+                let c = self.controllers.get_mut(obj).expect("inserted above");
                 let g = c.gain;
                 if (area - target).abs() < best[idx].0 {
                     best[idx] = ((area - target).abs(), g);
@@ -671,7 +698,7 @@ impl World {
         for o in &self.outs {
             fused_pairs += o.fuse.len() as u32;
         }
-        let count = assign_object_ids(&mut self.uf, &mut self.prims.object, &mut self.next_object);
+        let count = assign_object_ids(&mut self.uf, &mut self.prims.object, &mut self.next_object, &mut self.id_scratch);
         if fused_pairs > 0 && count < before {
             m.fusions += (before - count) as u32;
         }
@@ -728,15 +755,21 @@ impl World {
         m.phase_ms.integrate += ms(t);
     }
 
+    /// Rebuilds `objects` from the primitives' object ids, reusing the entries (and their
+    /// lists' memory) that are already there.
     fn rebuild_objects(&mut self) {
-        let mut order: Vec<u32> = (0..self.prims.len() as u32).collect();
-        order.sort_by_key(|&i| (self.prims.object[i as usize], i));
-        self.objects.clear();
-        for &i in &order {
+        let order = &mut self.object_order;
+        order.clear();
+        order.extend(0..self.prims.len() as u32);
+        let object = &self.prims.object;
+        // (object, index) is unique: the unstable sort orders as a stable one would, in place
+        order.sort_unstable_by_key(|&i| (object[i as usize], i));
+        let mut count = 0;
+        for &i in order.iter() {
             let i = i as usize;
             let id = self.prims.object[i];
-            if self.objects.last().is_none_or(|o| o.id != id) {
-                self.objects.push(ObjectInfo {
+            if count == 0 || self.objects[count - 1].id != id {
+                let fresh = ObjectInfo {
                     id,
                     material: self.prims.material[i],
                     bodies: Vec::new(),
@@ -746,9 +779,18 @@ impl World {
                     mass: 0.0,
                     centre: DVec2::ZERO,
                     velocity: DVec2::ZERO,
-                });
+                };
+                match self.objects.get_mut(count) {
+                    Some(o) => {
+                        let mut bodies = std::mem::take(&mut o.bodies);
+                        bodies.clear();
+                        *o = ObjectInfo { bodies, ..fresh };
+                    }
+                    None => self.objects.push(fresh),
+                }
+                count += 1;
             }
-            let o = self.objects.last_mut().expect("pushed");
+            let o = &mut self.objects[count - 1];
             if i < self.bodies {
                 o.bodies.push(i as u32);
                 o.rest_area += self.rest_share[i];
@@ -759,6 +801,7 @@ impl World {
                 o.bulges += 1;
             }
         }
+        self.objects.truncate(count);
         for o in &mut self.objects {
             if o.mass > 0.0 {
                 o.centre /= o.mass;
@@ -770,30 +813,45 @@ impl World {
     fn finish_step(&mut self, m: &mut StepMetrics, start: Instant) {
         self.rebuild_objects();
         let t = Instant::now();
-        let members: Vec<(u32, Vec<u32>)> = self.objects.iter().map(|o| (o.id, o.bodies.clone())).collect();
-        self.boundaries.rebuild(&self.prims, &self.seeds, self.n_seeds, &self.axes, &members);
+        self.boundaries.rebuild(&self.prims, &self.seeds, self.n_seeds, &self.axes, self.objects.iter().map(|o| (o.id, &o.bodies[..])));
         for o in &mut self.objects {
             o.area = 0.0;
         }
+        // the loops come object by object, in the order of `objects`
+        let mut k = 0;
         for l in &self.boundaries.loops {
-            if let Some(o) = self.objects.iter_mut().find(|o| o.id == l.object) {
-                o.area += l.area;
+            while k < self.objects.len() && self.objects[k].id != l.object {
+                k += 1;
+            }
+            if k < self.objects.len() {
+                self.objects[k].area += l.area;
             }
         }
         m.phase_ms.boundary += ms(t);
         // contacts of the last substep, per (object, what it touches)
-        let mut map: std::collections::BTreeMap<(u32, Touching), Contact> = std::collections::BTreeMap::new();
+        let pieces = &mut self.contact_scratch;
+        pieces.clear();
         for (i, o) in self.outs.iter().enumerate() {
             let obj = self.prims.object[i];
             for p in &o.contacts {
-                let c = map.entry((obj, p.with)).or_insert(Contact { object: obj, with: p.with, force: DVec2::ZERO, max_compression: 0.0, seeds: 0 });
-                c.force += p.force;
-                c.max_compression = c.max_compression.max(p.compression);
-                c.seeds += 1;
+                pieces.push((obj, p.with, pieces.len() as u32, p.force, p.compression));
             }
         }
-        self.contacts = map.into_values().collect();
-        self.controllers.retain(|id, _| self.objects.iter().any(|o| o.id == *id));
+        // by (object, what it touches), each group in the order the pieces came (unique keys)
+        pieces.sort_unstable_by_key(|&(obj, with, k, _, _)| (obj, with, k));
+        self.contacts.clear();
+        for &(obj, with, _, force, compression) in pieces.iter() {
+            match self.contacts.last_mut() {
+                Some(c) if c.object == obj && c.with == with => {
+                    c.force += force;
+                    c.max_compression = c.max_compression.max(compression);
+                    c.seeds += 1;
+                }
+                _ => self.contacts.push(Contact { object: obj, with, force, max_compression: 0.0f64.max(compression), seeds: 1 }),
+            }
+        }
+        let objects = &self.objects;
+        self.controllers.retain(|id| objects.iter().any(|o| o.id == id));
         m.bulges = self.prims.len() - self.bodies;
         m.area_error_max = self.objects.iter().filter(|o| o.rest_area > 0.0).map(|o| (o.area / o.rest_area - 1.0).abs()).fold(0.0, f64::max);
         m.squashed_seeds = self.seeds.iter().filter(|s| s.squashed()).count();
@@ -839,16 +897,27 @@ impl World {
     }
 }
 
-/// One object's share of a bulge update: its body primitives, its bulges `first..end`, its
-/// total fan loss, its bulge-free area and its rest area.
+/// One object's share of a bulge update: its index in `objects` (its body primitives), its
+/// bulges `first..end`, its total fan loss, its bulge-free area and its rest area.
+#[derive(Clone, Copy, Debug)]
 struct ObjectBulges {
     object: u32,
-    bodies: Vec<u32>,
+    index: Option<usize>,
     first: usize,
     end: usize,
     loss: f64,
     area0: f64,
     rest: f64,
+}
+
+/// The bulge update's per-object buffers, kept between steps.
+#[derive(Debug, Default)]
+pub(crate) struct BulgeScratch {
+    objects: Vec<ObjectBulges>,
+    /// `(gain, area)` last measured, per object.
+    last: Vec<Option<(f64, f64)>>,
+    /// `(|error|, gain)` best measured, per object.
+    best: Vec<(f64, f64)>,
 }
 
 fn ms(t: Instant) -> f64 {

@@ -1,0 +1,64 @@
+//! The steady-state step allocates nothing: every buffer (neighbour lists, seed outputs,
+//! objects, loops, contacts, bulges, the guard's snapshot, the influence graph's scratch) is
+//! reused between steps. A buffer may still grow when the scene reaches a new high (more
+//! contact pieces than ever before); that is one allocation now and then, not one per step.
+//! Before the buffers were reused, `funnel-36-high` allocated about 460 times a step and
+//! `rain-250` about 2,300.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use isoblob_sim::scene::VolumeMode;
+use isoblob_sim::{World, WorldOptions};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards to the system allocator, only counting the calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations in each of 20 steps after 400 warm-up steps.
+fn allocations_per_step(name: &str, mode: VolumeMode, threads: usize) -> Vec<u64> {
+    let mut scene = isoblob_sim::embedded::resolve(name).unwrap();
+    scene.volume.mode = mode;
+    let mut w = World::new(&scene, WorldOptions { threads, seeds: None }).unwrap();
+    for _ in 0..400 {
+        w.step();
+    }
+    let mut per = Vec::with_capacity(20);
+    for _ in 0..20 {
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        w.step();
+        per.push(ALLOCATIONS.load(Ordering::Relaxed) - before);
+    }
+    per
+}
+
+#[test]
+fn steady_state_steps_allocate_nothing() {
+    // one test function: the counter is global, and tests in one binary run in parallel
+    for (name, mode) in [("funnel-36-high", VolumeMode::Off), ("funnel-36-high", VolumeMode::Controlled), ("rain-250", VolumeMode::Off)] {
+        for threads in [1, 2] {
+            let per = allocations_per_step(name, mode, threads);
+            println!("{name} {mode:?} {threads} threads: allocations per step {per:?}");
+            let total: u64 = per.iter().sum();
+            assert!(total <= 3, "{name} {mode:?} {threads} threads: {total} allocations in 20 steps: {per:?}");
+        }
+    }
+}

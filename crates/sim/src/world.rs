@@ -456,7 +456,6 @@ impl World {
         let n_damp = (h * damp).ceil();
         let n_cfl = if r_min.is_finite() { (h * v_max / (self.solver.cfl * r_min)).ceil() } else { 1.0 };
         let n = n_stiff.max(n_damp).max(n_cfl).max(1.0);
-        if std::env::var("XSUB").is_ok() { eprintln!("step {} stiff {n_stiff} damp {n_damp} cfl {n_cfl} vmax {v_max:.0} rmin {r_min:.1} rate {:.0} damp {:.0}", self.step, rate2.sqrt(), damp); }
         (n.min(self.solver.max_substeps as f64)) as u32
     }
 

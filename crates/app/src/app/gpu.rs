@@ -9,7 +9,7 @@ use isoblob_render::{PrepareStats, Renderer, View};
 use isoblob_sim::Frame;
 use winit::window::Window;
 
-use super::ui_layer::{split, PanelLayer, Split};
+use super::ui_layer::{egui_pass, split, PanelLayer, Split};
 
 /// MSAA samples of the world renderer: `ISOBLOB_MSAA` (1 or 4) when set, else 4 on a GPU and 1
 /// on a software rasteriser (lavapipe, llvmpipe), where resolving 4 samples costs more than
@@ -181,21 +181,7 @@ impl Gpu {
         if !jobs.is_empty() {
             let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [width, height], pixels_per_point: ppp };
             commands = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, &jobs, &screen);
-            let mut pass = encoder
-                .begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("egui"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &target,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                })
-                .forget_lifetime();
+            let mut pass = egui_pass(&mut encoder, &target, wgpu::LoadOp::Load, "egui");
             self.egui.render(&mut pass, &jobs, &screen);
         }
         for id in &ui.textures.free {

@@ -125,21 +125,7 @@ impl PanelLayer {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("isoblob panel") });
         let commands = egui.update_buffers(device, queue, &mut encoder, jobs, &screen);
         {
-            let mut pass = encoder
-                .begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("isoblob panel"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(background), store: wgpu::StoreOp::Store },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                })
-                .forget_lifetime();
+            let mut pass = egui_pass(&mut encoder, &view, wgpu::LoadOp::Clear(background), "isoblob panel");
             egui.render(&mut pass, jobs, &screen);
         }
         // submitted now: the buffers egui just filled are refilled for the rest of the frame
@@ -154,6 +140,25 @@ impl PanelLayer {
         let Some(t) = &self.texture else { return };
         encoder.copy_texture_to_texture(t.as_image_copy(), target.as_image_copy(), t.size());
     }
+}
+
+/// A render pass for egui over one colour target, cleared or loaded as `load` says.
+pub fn egui_pass(encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView, load: wgpu::LoadOp<wgpu::Color>, label: &str) -> wgpu::RenderPass<'static> {
+    encoder
+        .begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+        .forget_lifetime()
 }
 
 #[cfg(test)]

@@ -31,31 +31,13 @@ pub struct ContactPiece {
     pub compression: f64,
 }
 
-/// The damping half of one squashed seed's reaction (eq. [6]'s `-lambda v_n` term), left to
-/// the integrator, which applies it implicitly (see `world::integrate`).
-#[derive(Clone, Copy, Debug)]
-pub struct DampPiece {
-    /// Contact normal, pushing the seed's primitive away from what it touches.
-    pub normal: DVec2,
-    /// `k_c (-c) w`: the elastic magnitude; the damping coefficient is `lambda` times it, and
-    /// the total reaction may not pull (`elastic (1 - lambda v_n) >= 0`).
-    pub elastic: f64,
-    /// The other side's primitives and their shares of the reaction: `shares[first..first + len]`
-    /// of the output (none for an obstacle).
-    pub first: u32,
-    pub len: u32,
-}
-
 /// A primitive's output for one substep (buffers reused between substeps).
 #[derive(Clone, Debug, Default)]
 pub struct PrimOut {
-    /// Sum of the elastic reactions on this primitive.
+    /// Sum of the reactions on this primitive.
     pub force: DVec2,
-    /// Equal and opposite elastic reactions on primitives of other objects.
+    /// Equal and opposite reactions on primitives of other objects.
     pub reactions: Vec<(u32, DVec2)>,
-    /// The damping parts of the reactions, and the shares they are split by.
-    pub damping: Vec<DampPiece>,
-    pub shares: Vec<(u32, f64)>,
     /// Primitives of the same object that invalidate one of its seeds (influence edges).
     pub edges: Vec<u32>,
     /// Primitives of other objects this one fuses with (contact past the pair's threshold).
@@ -126,8 +108,6 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     let prims = ctx.prims;
     out.force = DVec2::ZERO;
     out.reactions.clear();
-    out.damping.clear();
-    out.shares.clear();
     out.edges.clear();
     out.fuse.clear();
     out.contacts.clear();
@@ -167,11 +147,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             if c < 0.0 {
                 let w = seed.t_eq.max(t) * dtheta;
                 let n = hit.normal;
-                let elastic = w * -c * kc;
+                let mag = w * -c * kc * (1.0 - lambda * v.dot(n)).max(0.0);
                 out.load += -c * w;
-                out.force += n * elastic;
-                out.damping.push(DampPiece { normal: n, elastic, first: 0, len: 0 });
-                let mag = elastic * (1.0 - lambda * v.dot(n)).max(0.0);
+                out.force += n * mag;
                 out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c });
             }
             continue;
@@ -214,17 +192,13 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         }
         // Reaction of a squashed seed (eq. [6]): R = k_c (-c) (1 - lambda v_n) N w, w the arc
         // length of its equilibrium position (with the squashed arc, a seed pressed to its
-        // centre would stop pushing just when it should push hardest). The elastic part
-        // k_c (-c) N w is summed here; the damping part goes to the integrator as a DampPiece
-        // (implicit there); the contact piece reports the whole R.
+        // centre would stop pushing just when it should push hardest)
         let w = seed.t_eq.max(m.t) * dtheta;
         out.load += -c * w;
         if let Some(hit) = hit.filter(|_| clamped) {
             let n = hit.normal;
-            let elastic = w * -c_obstacle * kc;
-            out.force += n * elastic;
-            out.damping.push(DampPiece { normal: n, elastic, first: 0, len: 0 });
-            let mag = elastic * (1.0 - lambda * v.dot(n)).max(0.0);
+            let mag = w * -c_obstacle * kc * (1.0 - lambda * v.dot(n)).max(0.0);
+            out.force += n * mag;
             out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c_obstacle });
         }
         if s.contraction < 0.0 {
@@ -235,23 +209,19 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 }
                 let n = -b.gradient / gl;
                 let cb = b.field - ISO;
-                let elastic = w * cb * kc;
-                let force = n * elastic;
+                let mag = w * cb * kc * (1.0 - lambda * (v - b.velocity).dot(n)).max(0.0);
+                let force = n * mag;
                 out.force += force;
-                let first = out.shares.len() as u32;
                 for &j in b.members {
                     let j = j as usize;
                     let d = p - prims.pos[j];
                     let rj = prims.radius[j];
                     if d.length_squared() < rj * rj {
-                        let share = crate::kernel::field_and_gradient(d, rj, prims.strength[j]).0 / b.field;
-                        out.reactions.push((j as u32, -force * share));
-                        out.shares.push((j as u32, share));
+                        let fj = crate::kernel::field_and_gradient(d, rj, prims.strength[j]).0;
+                        out.reactions.push((j as u32, -force * (fj / b.field)));
                     }
                 }
-                out.damping.push(DampPiece { normal: n, elastic, first, len: out.shares.len() as u32 - first });
-                let mag = elastic * (1.0 - lambda * (v - b.velocity).dot(n)).max(0.0);
-                out.contacts.push(ContactPiece { with: Touching::Object(b.object), force: n * mag, compression: cb });
+                out.contacts.push(ContactPiece { with: Touching::Object(b.object), force, compression: cb });
                 if ctx.fusion {
                     let rule = ctx.blend.rule(prims.material[i], prims.material[b.strongest as usize]);
                     if rule.fusion_threshold().is_some_and(|th| cb > th) {

@@ -6,9 +6,8 @@
 //! 2. migrates every seed (in parallel, one primitive per task) and sums the reactions of the
 //!    squashed seeds;
 //! 3. rebuilds the influence graph from the invalidation and fusion edges (objects);
-//! 4. adds gravity and cohesion, and integrates with symplectic Euler (the elastic forces
-//!    explicitly, the contact damping as implicit impulses, see `contact_damping`), sweeping
-//!    each centre against the obstacles so that none can tunnel.
+//! 4. adds gravity and cohesion, and integrates with symplectic Euler, sweeping each centre
+//!    against the obstacles so that none can tunnel.
 //!
 //! Volume preservation (see `volume`): the last substep of each step is a bulge update. Its
 //! first pass migrates every seed without bulges (remembering equilibrium distances and finding
@@ -30,9 +29,8 @@
 //!   the diameter `R`, and both objects' seeds push the reduced mass `m/2`), and cohesion adds
 //!   `6 (1 + CORE_STIFFNESS) k_coh` (six neighbours in a packed object) to primitives of objects
 //!   with several of them, and the contact core (see `core`) its `k / m` where it is engaged;
-//! - `n_damp = ceil(h max_i 6 c_coh / m_i)` for the cohesion springs' damping (explicit damping
-//!   is stable for `h c / m < 2`; this keeps 1); contact damping is implicit (see
-//!   `contact_damping`) and asks for no substeps;
+//! - `n_damp = ceil(h max_i (k_c lambda L_i + 6 c_coh) / m_i)`, `L_i` the contact load
+//!   `sum (-c) w` of the last substep (explicit damping is stable for `h c / m < 2`; this keeps 1);
 //! - `n_cfl = ceil(h v_max / (solver.cfl r_min))`: no centre moves more than a quarter of its
 //!   visible radius in a substep.
 
@@ -55,11 +53,6 @@ use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams}
 use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
 use crate::scene_file::{validate, SceneError};
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
-
-/// Largest `h c / m` of the contact damping in a substep: implicit (see `contact_damping`), it is
-/// stable at any value, and this bounds how far it may depart from the explicit damping it
-/// approximates (it damps a relative motion by `1 / (1 + h c / m)` per substep).
-pub const IMPLICIT_DAMPING_HC: f64 = 8.0;
 
 /// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
 pub const CLEARANCE: f64 = 0.05;
@@ -445,7 +438,6 @@ impl World {
         let k_contact = 4.0 * MAX_SLOPE * kc * (1.0 + lambda * v_max);
         let mut rate2: f64 = 0.0;
         let mut damp: f64 = 0.0;
-        let mut contact_damp: f64 = 0.0;
         let mut r_min = f64::INFINITY;
         for o in &self.objects {
             for &i in &o.bodies {
@@ -455,14 +447,13 @@ impl World {
                 let multi = o.bodies.len() > 1;
                 let k = k_contact + if multi { 6.0 * (1.0 + CORE_STIFFNESS) * mat.cohesion.stiffness } else { 0.0 };
                 rate2 = rate2.max(k / m + self.core_rate[i]);
-                let c = if multi { 6.0 * mat.cohesion.damping } else { 0.0 };
+                let c = kc * lambda * self.outs[i].load + if multi { 6.0 * mat.cohesion.damping } else { 0.0 };
                 damp = damp.max(c / m);
-                contact_damp = contact_damp.max(kc * lambda * self.outs[i].load / m);
                 r_min = r_min.min(0.5 * self.prims.radius[i]);
             }
         }
         let n_stiff = (h * rate2.sqrt() / self.solver.omega_h).ceil();
-        let n_damp = (h * damp).max(h * contact_damp / IMPLICIT_DAMPING_HC).ceil();
+        let n_damp = (h * damp).ceil();
         let n_cfl = if r_min.is_finite() { (h * v_max / (self.solver.cfl * r_min)).ceil() } else { 1.0 };
         let n = n_stiff.max(n_damp).max(n_cfl).max(1.0);
         (n.min(self.solver.max_substeps as f64)) as u32
@@ -742,13 +733,10 @@ impl World {
         }
         let t = Instant::now();
         let g = self.gravity;
-        for i in 0..self.bodies {
-            self.prims.vel[i] += (self.forces[i] / self.prims.mass[i] + g) * h;
-        }
-        self.contact_damping(h);
         let sweep = !self.obstacles.is_empty();
         for i in 0..self.bodies {
-            let mut v = self.prims.vel[i];
+            let inv_m = 1.0 / self.prims.mass[i];
+            let mut v = self.prims.vel[i] + (self.forces[i] * inv_m + g) * h;
             let from = self.prims.pos[i];
             let mut to = from + v * h;
             if sweep {
@@ -768,47 +756,6 @@ impl World {
 
     /// Rebuilds `objects` from the primitives' object ids, reusing the entries (and their
     /// lists' memory) that are already there.
-    /// The damping half of the contact reactions (eq. [6]: `-k_c (-c) w lambda v_n` per
-    /// squashed seed), applied as impulses that are implicit in the velocities they damp.
-    /// Explicitly, damping is stable only for `h c / m < 2`, and in a deep pile `c` (which grows
-    /// with the squash) asked for 20 to 40 substeps a frame. Here the pieces are taken one after
-    /// the other (primitive order, then seed order: deterministic), each from the velocities the
-    /// earlier ones left, with the exact implicit impulse of a lone dashpot,
-    /// `J = -h c v_n / (1 + h c (1 / m_i + sum_j s_j^2 / m_j))` (`s_j` the other side's shares):
-    /// a piece can at most stop its relative motion, never reverse it, at any `h`, and for
-    /// `h c / m` small it is the explicit force. The reaction still never pulls
-    /// (`h k_c (-c) w + J >= 0`), and every impulse has its equal and opposite one on the other
-    /// side's primitives, shared as the elastic reaction is.
-    fn contact_damping(&mut self, h: f64) {
-        let lambda = self.contact.damping;
-        let bodies = self.bodies;
-        if lambda <= 0.0 {
-            return;
-        }
-        let bulge_of = &self.prims.bulge_of;
-        let target = |j: u32| if (j as usize) < bodies { j as usize } else { bulge_of[j as usize] as usize };
-        let (mass, vel) = (&self.prims.mass, &mut self.prims.vel);
-        for (i, o) in self.outs.iter().enumerate() {
-            for p in &o.damping {
-                let shares = &o.shares[p.first as usize..(p.first + p.len) as usize];
-                let (mut v_b, mut inv_b) = (DVec2::ZERO, 0.0);
-                for &(j, share) in shares {
-                    let t = target(j);
-                    v_b += vel[t] * share;
-                    inv_b += share * share / mass[t];
-                }
-                let c = lambda * p.elastic;
-                let v_n = (vel[i] - v_b).dot(p.normal);
-                let impulse = (-h * c * v_n / (1.0 + h * c * (1.0 / mass[i] + inv_b))).max(-h * p.elastic);
-                vel[i] += p.normal * (impulse / mass[i]);
-                for &(j, share) in shares {
-                    let t = target(j);
-                    vel[t] -= p.normal * (impulse * share / mass[t]);
-                }
-            }
-        }
-    }
-
     fn rebuild_objects(&mut self) {
         let order = &mut self.object_order;
         order.clear();

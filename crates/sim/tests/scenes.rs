@@ -121,18 +121,17 @@ fn each_scene_ends_on_its_pinned_hash() {
     assert_eq!(pinned.len(), isoblob_sim::embedded::SCENES.len());
 }
 
-// Re-pinned when the contact damping became implicit (`World::contact_damping`).
 const PINNED: &[(&str, u64)] = &[
-    ("drop-blob", 0xcc58e8044d6eeb36),
-    ("oil-water", 0x47aada10f35b542e),
-    ("clay", 0x668567157739b96d),
-    ("funnel-4-low", 0x4c4988e37508ffe9),
-    ("funnel-4-medium", 0xe407c0efa66e4c2e),
-    ("funnel-4-high", 0xf0080e6ce881e916),
-    ("funnel-18-low", 0x5e01eaa895a8d945),
-    ("funnel-18-medium", 0x91c5eb1097b1585c),
-    ("funnel-18-high", 0xe0eebf630a48d7e7),
-    ("funnel-36-low", 0xeaaf022896309faf),
-    ("funnel-36-medium", 0x9ac8e9b9bb3b7faf),
-    ("funnel-36-high", 0x8ebe692596131a77),
+    ("drop-blob", 0xf092a50f5a196d83),
+    ("oil-water", 0x77daea2db78f8cc7),
+    ("clay", 0x2293e7d9bc0990b7),
+    ("funnel-4-low", 0xf9afe9ace8ff8ac9),
+    ("funnel-4-medium", 0xb7102f6bc1dda8c4),
+    ("funnel-4-high", 0xcb1489dba3ef11d4),
+    ("funnel-18-low", 0xc3dd65b7a1dd8555),
+    ("funnel-18-medium", 0x5fc0d40f0b61889b),
+    ("funnel-18-high", 0x752c2fce13c18daf),
+    ("funnel-36-low", 0xf1989b806c240900),
+    ("funnel-36-medium", 0x38adf335fccc1305),
+    ("funnel-36-high", 0xa5846ecd6b681408),
 ];

@@ -5,7 +5,8 @@ mod common;
 use common::*;
 use glam::DVec2;
 use isoblob_sim::kernel::{field_and_gradient, wyvill, ISO};
-use isoblob_sim::material::Blend;
+use isoblob_sim::material::{Blend, Material};
+use isoblob_sim::scene::VolumeMode;
 use isoblob_sim::obstacle::ObstacleSpec;
 use isoblob_sim::{flags, Touching};
 
@@ -197,4 +198,31 @@ fn a_blob_dropped_on_the_floor_comes_to_rest_without_jitter_growth() {
     let y = f.primitives.pos[0].y;
     assert!(y > 30.0 && y < 40.0, "rests on the floor, slightly squashed: centre at {y}");
     assert!(f.contacts.iter().any(|c| c.with == Touching::Obstacle));
+}
+
+/// Two light blobs under one 1000 times denser, in a slot (the report's section 3b stack):
+/// the contact core holds, the order stays, nothing is crushed to nothing. It guards the
+/// substep choice: an implicit contact damping that dropped the damping bound was tried, and
+/// with its fewer substeps the heavy blob sank through both light ones.
+#[test]
+fn a_stack_under_a_1000_times_heavier_blob_keeps_its_order() {
+    for ratio in [100.0, 1000.0] {
+        let heavy = Material { density: ratio, ..material("heavy", Blend::Never) };
+        let mut s = boxed(free_scene(
+            vec![material("light", Blend::Never), heavy],
+            vec![blob(350.0, 40.0, 0.0, 0.0, "light"), blob(350.0, 125.0, 0.0, 0.0, "light"), blob(350.0, 210.0, 0.0, 0.0, "heavy")],
+        ));
+        s.obstacles.push(ObstacleSpec::Segment((306.0, 0.0), (306.0, 400.0)));
+        s.obstacles.push(ObstacleSpec::Segment((394.0, 0.0), (394.0, 400.0)));
+        s.volume.mode = VolumeMode::Controlled;
+        let mut w = world(&s);
+        for step in 0..600 {
+            w.step();
+            let y = &w.frame().primitives.pos;
+            assert!(y[0].y < y[1].y && y[1].y < y[2].y, "{ratio}:1, step {step}: order lost at {:.1} {:.1} {:.1}", y[0].y, y[1].y, y[2].y);
+        }
+        let bottom = w.frame().seeds_of(0).iter().map(|s| s.t).fold(f64::INFINITY, f64::min);
+        assert!(w.is_finite() && w.escaped() == 0);
+        assert!(bottom > 2.0, "{ratio}:1: the bottom blob is crushed to {bottom}");
+    }
 }

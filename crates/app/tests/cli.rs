@@ -438,3 +438,10 @@ fn pressure_threshold_out_of_range() {
     let p = scene_file(&dir, src);
     assert_bad_input(&isoblob(&["run", path_str(&p), "--steps", "1"]), &[path_str(&p), "blend_self", "UnderPressure(3)", "[0, 0.5]"]);
 }
+
+#[test]
+fn the_app_refuses_an_unknown_overlay_before_opening_a_window() {
+    // no DISPLAY is needed: the list is checked first
+    let out = Command::new(env!("CARGO_BIN_EXE_isoblob")).args(["--overlays", "seeds,sparkles"]).env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().unwrap();
+    assert_bad_input(&out, &["--overlays", "sparkles"]);
+}

@@ -93,14 +93,13 @@ impl Boundaries {
                 prims.pos[r.prim as usize] + axes[k] * seeds[r.prim as usize * n + k].t
             };
             // Stitch open runs: end of a -> start of b, nearest first.
-            let mut open = std::mem::take(&mut self.open);
-            open.clear();
-            open.extend((0..self.runs.len() as u32).filter(|&r| !self.runs[r as usize].closed));
+            self.open.clear();
+            self.open.extend((0..self.runs.len() as u32).filter(|&r| !self.runs[r as usize].closed));
             self.pairs.clear();
-            for &a in &open {
+            for &a in &self.open {
                 let ra = self.runs[a as usize];
                 let end = point(&ra, ra.len - 1);
-                for &b in &open {
+                for &b in &self.open {
                     if a != b {
                         let d = (point(&self.runs[b as usize], 0) - end).length_squared();
                         self.pairs.push((d, a, b));
@@ -111,28 +110,26 @@ impl Boundaries {
             self.pairs.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
             self.next.clear();
             self.next.resize(self.runs.len(), u32::MAX);
-            let mut claimed = std::mem::take(&mut self.claimed);
-            claimed.clear();
-            claimed.resize(self.runs.len(), false);
+            self.claimed.clear();
+            self.claimed.resize(self.runs.len(), false);
             for &(_, a, b) in &self.pairs {
-                if self.next[a as usize] == u32::MAX && !claimed[b as usize] {
+                if self.next[a as usize] == u32::MAX && !self.claimed[b as usize] {
                     self.next[a as usize] = b;
-                    claimed[b as usize] = true;
+                    self.claimed[b as usize] = true;
                 }
             }
-            for &a in &open {
+            for &a in &self.open {
                 if self.next[a as usize] == u32::MAX {
-                    let b = open.iter().copied().find(|&b| !claimed[b as usize]).unwrap_or(a);
+                    let b = self.open.iter().copied().find(|&b| !self.claimed[b as usize]).unwrap_or(a);
                     self.next[a as usize] = b;
-                    claimed[b as usize] = true;
+                    self.claimed[b as usize] = true;
                 }
             }
             // Walk loops.
-            let mut done = std::mem::take(&mut self.done);
-            done.clear();
-            done.resize(self.runs.len(), false);
+            self.done.clear();
+            self.done.resize(self.runs.len(), false);
             for r0 in 0..self.runs.len() {
-                if done[r0] {
+                if self.done[r0] {
                     continue;
                 }
                 let origin = prims.pos[self.runs[r0].prim as usize];
@@ -140,7 +137,7 @@ impl Boundaries {
                 let mut area = 0.0;
                 let mut r = r0;
                 loop {
-                    done[r] = true;
+                    self.done[r] = true;
                     let run = self.runs[r];
                     let i = run.prim as usize;
                     let base = i * n;
@@ -164,16 +161,13 @@ impl Boundaries {
                     let nfirst = point(&self.runs[nr], 0) - origin;
                     area += 0.5 * last.perp_dot(nfirst);
                     r = nr;
-                    if done[r] {
+                    if self.done[r] {
                         break;
                     }
                 }
                 let len = self.points.len() as u32 - start;
                 self.loops.push(BoundaryLoop { object, start, len, area });
             }
-            self.open = open;
-            self.claimed = claimed;
-            self.done = done;
         }
     }
 

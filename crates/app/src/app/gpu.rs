@@ -36,7 +36,10 @@ fn default_samples(info: &wgpu::AdapterInfo) -> u32 {
 
 /// What egui produced for one frame, ready to draw.
 pub struct UiPaint<'a> {
-    pub jobs: Vec<egui::ClippedPrimitive>,
+    /// The primitives of the last UI run.
+    pub jobs: &'a [egui::ClippedPrimitive],
+    /// Whether that run was this frame's (else the panel's layer already holds its part).
+    pub fresh: bool,
     pub textures: &'a egui::TexturesDelta,
     pub pixels_per_point: f32,
     /// Width of the side panel, in points (see `ui_layer`).
@@ -51,8 +54,10 @@ pub struct Gpu {
     config: wgpu::SurfaceConfiguration,
     world: Renderer,
     egui: egui_wgpu::Renderer,
-    /// The panel's cached layer, when the surface can be copied into.
+    /// The panel's cached layer, when the surface can be copied into, and the primitives of
+    /// the last UI run that lie outside it (drawn every frame).
     panel: Option<PanelLayer>,
+    rest: Vec<egui::ClippedPrimitive>,
     adapter: wgpu::AdapterInfo,
 }
 
@@ -99,7 +104,7 @@ impl Gpu {
         let world = Renderer::with_samples(&device, format, msaa_samples(&info));
         let egui = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
         let panel = copy_into.then(PanelLayer::new);
-        Ok(Gpu { surface, device, queue, config, world, egui, panel, adapter: info })
+        Ok(Gpu { surface, device, queue, config, world, egui, panel, rest: Vec::new(), adapter: info })
     }
 
     pub fn adapter(&self) -> &wgpu::AdapterInfo {
@@ -162,13 +167,17 @@ impl Gpu {
         let ppp = ui.pixels_per_point;
         let [width, height] = self.size();
         let panel_px = (((ui.panel_width + 1.0) * ppp).ceil() as u32).min(width);
-        let jobs = match self.panel.as_mut() {
+        let jobs: &[egui::ClippedPrimitive] = match self.panel.as_mut() {
             Some(layer) if panel_px > 0 => {
-                let Split { panel, rest } = split(ui.jobs, ui.panel_width);
-                let background = self.world.letterbox_color();
-                let changed = !ui.textures.set.is_empty();
-                layer.update(&self.device, &self.queue, &mut self.egui, self.config.format, [panel_px, height], ppp, background, &panel, changed);
-                rest
+                // the primitives are split (and the panel's fingerprinted) once per UI run
+                if ui.fresh || !layer.has_size([panel_px, height]) {
+                    let Split { panel, rest } = split(ui.jobs, ui.panel_width);
+                    let background = self.world.letterbox_color();
+                    let changed = !ui.textures.set.is_empty();
+                    layer.update(&self.device, &self.queue, &mut self.egui, self.config.format, [panel_px, height], ppp, background, &panel, changed);
+                    self.rest = rest;
+                }
+                &self.rest
             }
             _ => ui.jobs,
         };
@@ -180,9 +189,9 @@ impl Gpu {
         let mut commands = Vec::new();
         if !jobs.is_empty() {
             let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [width, height], pixels_per_point: ppp };
-            commands = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, &jobs, &screen);
+            commands = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, jobs, &screen);
             let mut pass = egui_pass(&mut encoder, &target, wgpu::LoadOp::Load, "egui");
-            self.egui.render(&mut pass, &jobs, &screen);
+            self.egui.render(&mut pass, jobs, &screen);
         }
         for id in &ui.textures.free {
             self.egui.free_texture(id);

@@ -26,11 +26,12 @@ pub struct Split {
 }
 
 /// Splits `jobs` (in paint order) into those that paint within the strip `x <= width + 1`
-/// points (their clipped bounds; the panel's edge line straddles `x = width`) and the rest. Each part keeps its order; a primitive of the rest that
-/// egui painted under a panel one ends up over it, which only happens for shapes that cross
-/// into the panel from outside (a tooltip, a dragged material) and belong on top anyway.
-pub fn split(jobs: Vec<ClippedPrimitive>, width: f32) -> Split {
-    let (panel, rest) = jobs.into_iter().partition(|j| match &j.primitive {
+/// points (their clipped bounds; the panel's edge line straddles `x = width`) and the rest.
+/// Each part keeps its order; a primitive of the rest that egui painted under a panel one ends
+/// up over it, which only happens for shapes that cross into the panel from outside (a
+/// tooltip, a dragged material) and belong on top anyway.
+pub fn split(jobs: &[ClippedPrimitive], width: f32) -> Split {
+    let (panel, rest) = jobs.iter().cloned().partition(|j| match &j.primitive {
         Primitive::Mesh(m) => m.calc_bounds().intersect(j.clip_rect).max.x <= width + 1.0,
         Primitive::Callback(_) => false,
     });
@@ -50,18 +51,13 @@ pub fn fingerprint(jobs: &[ClippedPrimitive]) -> u64 {
         }
         match &j.primitive {
             Primitive::Mesh(m) => {
-                match m.texture_id {
-                    egui::TextureId::Managed(id) => {
-                        word(1);
-                        word(id as u32);
-                        word((id >> 32) as u32);
-                    }
-                    egui::TextureId::User(id) => {
-                        word(2);
-                        word(id as u32);
-                        word((id >> 32) as u32);
-                    }
-                }
+                let (kind, id) = match m.texture_id {
+                    egui::TextureId::Managed(id) => (1, id),
+                    egui::TextureId::User(id) => (2, id),
+                };
+                word(kind);
+                word(id as u32);
+                word((id >> 32) as u32);
                 word(m.vertices.len() as u32);
                 for v in &m.vertices {
                     word(v.pos.x.to_bits());
@@ -85,9 +81,13 @@ impl PanelLayer {
         PanelLayer { texture: None, key: 0, redraws: 0 }
     }
 
+    /// Whether the texture is `size` pixels.
+    pub fn has_size(&self, size: [u32; 2]) -> bool {
+        self.texture.as_ref().is_some_and(|t| t.width() == size[0] && t.height() == size[1])
+    }
+
     /// Makes the texture hold `jobs` drawn over `background`, at `size` pixels: redraws it (and
-    /// submits that) only when the size, the primitives or egui's textures changed. Returns
-    /// whether it redrew.
+    /// submits that) only when the size, the primitives or egui's textures changed.
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
@@ -100,9 +100,8 @@ impl PanelLayer {
         background: wgpu::Color,
         jobs: &[ClippedPrimitive],
         textures_changed: bool,
-    ) -> bool {
-        let size_ok = self.texture.as_ref().is_some_and(|t| t.width() == size[0] && t.height() == size[1]);
-        if !size_ok {
+    ) {
+        if !self.has_size(size) {
             self.texture = Some(device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("isoblob panel"),
                 size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
@@ -117,7 +116,7 @@ impl PanelLayer {
         }
         let key = fingerprint(jobs);
         if key == self.key && !textures_changed {
-            return false;
+            return;
         }
         let texture = self.texture.as_ref().expect("made above");
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
@@ -132,7 +131,6 @@ impl PanelLayer {
         queue.submit(commands.into_iter().chain([encoder.finish()]));
         self.key = key;
         self.redraws += 1;
-        true
     }
 
     /// Copies the panel into the top-left corner of `target` (same format, at least as large).
@@ -180,7 +178,7 @@ mod tests {
         let mut clipped = job(295.0, Color32::RED);
         clipped.clip_rect.max.x = 300.0;
         let jobs = vec![job(10.0, Color32::RED), job(500.0, Color32::RED), job(20.0, Color32::BLUE), job(300.5, Color32::RED), clipped];
-        let s = split(jobs, 300.0);
+        let s = split(&jobs, 300.0);
         assert_eq!(s.panel.len(), 3, "inside, inside, and the one clipped to the strip");
         assert_eq!(s.rest.len(), 2, "the one at 500 and the one reaching 301.5");
         assert_eq!(s.panel[1].clip_rect.max.x, 30.0);

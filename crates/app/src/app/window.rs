@@ -186,7 +186,6 @@ impl Running {
             ui_ms = Some(ui_start.elapsed().as_secs_f64() * 1e3);
         }
         let last = self.last_ui.as_ref().expect("the UI ran at least once");
-        let (jobs, area, pixels_per_point) = (last.jobs.clone(), last.area, last.pixels_per_point);
 
         if self.title_source != state.source() {
             self.title_source = state.source().to_string();
@@ -194,8 +193,14 @@ impl Running {
         }
         // Drawn before the simulation advances: the rasteriser (on a software adapter, threads
         // of this process) draws this frame while the next steps run.
-        let view = View { size_px: self.gpu.size(), area: area.map(|a| a.px), overlays: state.overlays };
-        let ui = UiPaint { jobs, textures: &textures, pixels_per_point, panel_width: super::panel::PANEL_WIDTH };
+        let view = View { size_px: self.gpu.size(), area: last.area.map(|a| a.px), overlays: state.overlays };
+        let ui = UiPaint {
+            jobs: &last.jobs,
+            fresh: ui_ms.is_some(),
+            textures: &textures,
+            pixels_per_point: last.pixels_per_point,
+            panel_width: super::panel::PANEL_WIDTH,
+        };
         if let Some(stats) = self.gpu.draw(&self.window, &state.world().frame(), &view, ui) {
             state.record_render(RenderTimes { prepare_ms: stats.cpu_ms, ui_ms: ui_ms.unwrap_or(0.0), triangles: stats.indices / 3 });
         }

@@ -9,7 +9,8 @@
 
 use glam::DVec2;
 
-use crate::kernel::{field_and_gradient, ISO};
+use crate::kernel::{field_and_gradient_q, ISO};
+use crate::sector::{Kind, Near};
 use crate::state::{Primitives, NONE};
 
 /// What one evaluation tells about the point, besides `G` itself.
@@ -27,53 +28,53 @@ pub struct SeedSample {
     pub contraction: f64,
 }
 
-/// Evaluates `G_i` at `p` and its derivative along the axis `u`: `(G - Iso, dG/dt, sample)`.
-/// `nbrs` is `i`'s neighbour list, sorted by object.
+/// Evaluates `G_i` at `p` and its derivative along the axis `u`: `(G - Iso, dG/dt, sample)`,
+/// over gathered neighbours (see `sector`): all of `i`'s, or those of the seed's sector. The
+/// sum runs in list order, object by object, so any list that keeps every neighbour reaching
+/// `p` (in order) gives the same bits.
 #[inline]
-pub fn seed_sample(prims: &Primitives, nbrs: &[u32], i: usize, p: DVec2, u: DVec2) -> (f64, f64, SeedSample) {
-    let obj_i = prims.object[i];
+pub fn seed_sample(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) {
     let mut s = SeedSample { dominant_j: NONE, ..Default::default() };
     let mut own_sum = 0.0;
     let mut own_d = 0.0;
     let mut c_sum = 0.0;
     let mut c_d = 0.0;
-    let mut group = NONE;
     let mut acc = 0.0;
     let mut acc_d = 0.0;
-    for &j in nbrs {
-        let j = j as usize;
-        let obj = prims.object[j];
-        if obj != group {
+    for n in near {
+        if n.new_group {
             if acc > ISO {
                 c_sum += ISO - acc;
                 c_d -= acc_d;
             }
-            group = obj;
             acc = 0.0;
             acc_d = 0.0;
         }
-        let d = p - prims.pos[j];
-        let r = prims.radius[j];
-        if d.length_squared() >= r * r {
+        let d = p - n.pos;
+        let d2 = d.length_squared();
+        if d2 >= n.r2 {
             continue;
         }
-        let (f, grad) = field_and_gradient(d, r, prims.strength[j]);
+        let (f, grad) = field_and_gradient_q(d, d2 * n.inv_r2, n.inv_r2, n.strength);
         let fd = grad.dot(u);
-        if obj == obj_i {
-            own_sum += f;
-            own_d += fd;
-            if j == i {
-                s.own = f;
-            } else if f > s.dominant && prims.bulge_of[j] == NONE {
-                s.dominant = f;
-                s.dominant_j = j as u32;
+        match n.kind {
+            Kind::Other => {
+                acc += f;
+                acc_d += fd;
             }
-        } else {
-            acc += f;
-            acc_d += fd;
+            kind => {
+                own_sum += f;
+                own_d += fd;
+                if kind == Kind::Own {
+                    s.own = f;
+                } else if kind == Kind::SameBody && f > s.dominant {
+                    s.dominant = f;
+                    s.dominant_j = n.j;
+                }
+            }
         }
     }
-    if group != obj_i && acc > ISO {
+    if acc > ISO {
         c_sum += ISO - acc;
         c_d -= acc_d;
     }
@@ -91,36 +92,40 @@ pub struct Contracting<'a> {
     pub gradient: DVec2,
     pub velocity: DVec2,
     pub strongest: u32,
-    pub members: &'a [u32],
+    pub members: &'a [Near],
 }
 
-/// Calls `f` for each object other than `i`'s whose field exceeds `Iso` at `p`.
-pub fn for_each_contracting<'a>(prims: &Primitives, nbrs: &'a [u32], i: usize, p: DVec2, mut f: impl FnMut(Contracting<'a>)) {
-    let obj_i = prims.object[i];
+/// Calls `f` for each object other than `i`'s whose field exceeds `Iso` at `p`, over gathered
+/// neighbours (all of `i`'s, or a list keeping every one that reaches `p`; see `seed_sample`).
+/// `prims` gives the neighbours' velocities.
+pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, mut f: impl FnMut(Contracting<'a>)) {
     let mut k = 0;
-    while k < nbrs.len() {
-        let obj = prims.object[nbrs[k] as usize];
-        let mut e = k;
-        while e < nbrs.len() && prims.object[nbrs[e] as usize] == obj {
+    while k < near.len() {
+        let mut e = k + 1;
+        while e < near.len() && !near[e].new_group {
             e += 1;
         }
-        if obj != obj_i {
-            let members = &nbrs[k..e];
+        if near[k].kind == Kind::Other {
+            let members = &near[k..e];
             let (mut field, mut gradient, mut vel) = (0.0, DVec2::ZERO, DVec2::ZERO);
             let (mut best, mut strongest) = (0.0, NONE);
-            for &j in members {
-                let j = j as usize;
-                let (fj, gj) = field_and_gradient(p - prims.pos[j], prims.radius[j], prims.strength[j]);
+            for n in members {
+                let d = p - n.pos;
+                let q = d.length_squared() * n.inv_r2;
+                if q >= 1.0 {
+                    continue; // the kernel is exactly zero there
+                }
+                let (fj, gj) = field_and_gradient_q(d, q, n.inv_r2, n.strength);
                 field += fj;
                 gradient += gj;
-                vel += prims.vel[j] * fj;
+                vel += prims.vel[n.j as usize] * fj;
                 if fj > best {
                     best = fj;
-                    strongest = j as u32;
+                    strongest = n.j;
                 }
             }
             if field > ISO {
-                f(Contracting { object: obj, field, gradient, velocity: vel / field, strongest, members });
+                f(Contracting { object: members[0].object, field, gradient, velocity: vel / field, strongest, members });
             }
         }
         k = e;

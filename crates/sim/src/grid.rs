@@ -2,6 +2,7 @@
 //! through these lists: no all-pairs loop.
 
 use glam::DVec2;
+use rayon::prelude::*;
 
 /// Primitives bucketed into square cells of side `cell` (at least the largest interaction
 /// distance `R_i + R_j`, so a 3 x 3 block of cells holds every neighbour).
@@ -82,7 +83,12 @@ impl Grid {
 pub struct Neighbours {
     pub start: Vec<u32>,
     pub list: Vec<u32>,
+    /// Per chunk of [`CHUNK`] primitives: its lists and their lengths (filled in parallel).
+    parts: Vec<(Vec<u32>, Vec<u32>)>,
 }
+
+/// Primitives per parallel task of the rebuild.
+const CHUNK: usize = 64;
 
 impl Neighbours {
     pub fn of(&self, i: usize) -> &[u32] {
@@ -90,21 +96,39 @@ impl Neighbours {
     }
 
     /// Rebuilds the lists of the first `owners` primitives (those that carry seeds; bulges
-    /// appear in lists but need none of their own) from the grid of all of them.
+    /// appear in lists but need none of their own) from the grid of all of them. Chunks of
+    /// primitives are searched in parallel (on the current rayon pool) and joined in order, so
+    /// the lists do not depend on the thread count.
     pub fn rebuild(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize) {
+        let chunks = owners.div_ceil(CHUNK);
+        if self.parts.len() < chunks {
+            self.parts.resize_with(chunks, Default::default);
+        }
+        self.parts[..chunks].par_iter_mut().enumerate().for_each(|(c, (list, lens))| {
+            list.clear();
+            lens.clear();
+            for i in c * CHUNK..((c + 1) * CHUNK).min(owners) {
+                let first = list.len();
+                let ci = centres[i];
+                grid.for_each_near(ci, |j| {
+                    let reach = radii[i] + radii[j as usize];
+                    if (centres[j as usize] - ci).length_squared() < reach * reach {
+                        list.push(j);
+                    }
+                });
+                list[first..].sort_unstable_by_key(|&j| (objects[j as usize], j));
+                lens.push((list.len() - first) as u32);
+            }
+        });
         self.start.clear();
         self.list.clear();
         self.start.push(0);
-        for (i, &c) in centres.iter().enumerate().take(owners) {
-            let first = self.list.len();
-            grid.for_each_near(c, |j| {
-                let reach = radii[i] + radii[j as usize];
-                if (centres[j as usize] - c).length_squared() < reach * reach {
-                    self.list.push(j);
-                }
-            });
-            self.list[first..].sort_unstable_by_key(|&j| (objects[j as usize], j));
-            self.start.push(self.list.len() as u32);
+        for (list, lens) in &self.parts[..chunks] {
+            for &n in lens {
+                let end = self.start.last().copied().unwrap_or(0) + n;
+                self.start.push(end);
+            }
+            self.list.extend_from_slice(list);
         }
     }
 }

@@ -42,7 +42,12 @@ pub fn wyvill_dq(q: f64) -> (f64, f64) {
 #[inline]
 pub fn field_and_gradient(d: DVec2, radius: f64, strength: f64) -> (f64, DVec2) {
     let inv_r2 = 1.0 / (radius * radius);
-    let q = d.length_squared() * inv_r2;
+    field_and_gradient_q(d, d.length_squared() * inv_r2, inv_r2, strength)
+}
+
+/// [`field_and_gradient`] with `q = |d|^2 / R^2` and `1 / R^2` already known (the same bits).
+#[inline]
+pub fn field_and_gradient_q(d: DVec2, q: f64, inv_r2: f64, strength: f64) -> (f64, DVec2) {
     let (f, df) = wyvill_dq(q);
     (strength * f, d * (strength * df * 2.0 * inv_r2))
 }

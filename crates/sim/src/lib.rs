@@ -22,6 +22,7 @@ pub mod obstacle;
 pub mod root;
 pub mod scene;
 pub mod scene_file;
+pub mod sector;
 pub mod state;
 pub mod state_file;
 pub mod volume;

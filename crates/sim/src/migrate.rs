@@ -6,6 +6,7 @@
 use glam::DVec2;
 
 use crate::field::{for_each_contracting, seed_sample};
+use crate::sector::Sectors;
 use crate::kernel::ISO;
 use crate::material::BlendTable;
 use crate::obstacle::Obstacles;
@@ -104,7 +105,8 @@ fn is_alone(prims: &Primitives, nbrs: &[u32], i: usize) -> bool {
 }
 
 /// Migrates the seeds of body primitive `i` and computes its contact output.
-pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, pass: Pass) {
+/// `sectors` is scratch (one per task, reused).
+pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, sectors: &mut Sectors, pass: Pass) {
     let prims = ctx.prims;
     out.force = DVec2::ZERO;
     out.reactions.clear();
@@ -126,6 +128,11 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
     let alone = prims.strength[i] == 1.0 && is_alone(prims, nbrs, i);
+    if !alone {
+        sectors.gather(prims, nbrs, i);
+        sectors.build(x, ctx.axes, |k| if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
+    }
+    let sectors = &*sectors;
     for (k, seed) in seeds.iter_mut().enumerate() {
         if alone {
             let u = ctx.axes[k];
@@ -158,7 +165,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
         let t_hi = hit.map_or(r, |h| h.t);
         let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
-        let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, |t| seed_sample(prims, nbrs, i, x + u * t, u));
+        let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, |t| seed_sample(sectors.list(k, t), x + u * t, u));
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
         let s = m.sample;
@@ -202,7 +209,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c_obstacle });
         }
         if s.contraction < 0.0 {
-            for_each_contracting(prims, nbrs, i, p, |b| {
+            for_each_contracting(prims, sectors.list(k, m.t), p, |b| {
                 let gl = b.gradient.length();
                 if gl <= 0.0 {
                     return;
@@ -212,13 +219,11 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 let mag = w * cb * kc * (1.0 - lambda * (v - b.velocity).dot(n)).max(0.0);
                 let force = n * mag;
                 out.force += force;
-                for &j in b.members {
-                    let j = j as usize;
-                    let d = p - prims.pos[j];
-                    let rj = prims.radius[j];
-                    if d.length_squared() < rj * rj {
-                        let fj = crate::kernel::field_and_gradient(d, rj, prims.strength[j]).0;
-                        out.reactions.push((j as u32, -force * (fj / b.field)));
+                for n in b.members {
+                    let d = p - n.pos;
+                    if d.length_squared() < n.r2 {
+                        let fj = crate::kernel::field_and_gradient(d, n.radius, n.strength).0;
+                        out.reactions.push((n.j, -force * (fj / b.field)));
                     }
                 }
                 out.contacts.push(ContactPiece { with: Touching::Object(b.object), force, compression: cb });

@@ -52,6 +52,7 @@ use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
 use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
 use crate::scene_file::{validate, SceneError};
+use crate::sector::Sectors;
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 
 /// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
@@ -86,6 +87,8 @@ pub struct World {
     pub(crate) grid: Grid,
     pub(crate) nbrs: Neighbours,
     pub(crate) outs: Vec<PrimOut>,
+    /// Sector lists' scratch, one per migration task.
+    pub(crate) sectors: Vec<Sectors>,
     pub(crate) forces: Vec<DVec2>,
     pub(crate) displacement: Vec<DVec2>,
     /// Largest `k / m` of the contact-core pairs each primitive is in (last substep).
@@ -98,7 +101,9 @@ pub struct World {
     pub(crate) metrics: StepMetrics,
     pub(crate) step: u64,
     pub(crate) time: f64,
-    pub(crate) pool: rayon::ThreadPool,
+    /// The step runs inside this pool (one job handed to it per step; the parallel phases
+    /// within it then start no further jobs from outside).
+    pub(crate) pool: std::sync::Arc<rayon::ThreadPool>,
     pub(crate) threads: usize,
     pub(crate) volume: VolumeParams,
     pub(crate) mode: VolumeMode,
@@ -215,6 +220,7 @@ impl World {
             grid: Grid::default(),
             nbrs: Neighbours::default(),
             outs: vec![PrimOut::default(); bodies],
+            sectors: Vec::new(),
             forces: vec![DVec2::ZERO; bodies],
             displacement: vec![DVec2::ZERO; bodies],
             core_rate: vec![0.0; bodies],
@@ -225,7 +231,7 @@ impl World {
             metrics: StepMetrics::default(),
             step: 0,
             time: 0.0,
-            pool,
+            pool: std::sync::Arc::new(pool),
             threads,
             volume: scene.volume,
             mode: scene.volume.mode,
@@ -260,6 +266,12 @@ impl World {
     /// Advances one step (one frame of `dt`) and returns its metrics. A step that fails (a
     /// non-finite value, an escape) is rolled back and retried with more substeps (see `guard`).
     pub fn step(&mut self) -> &StepMetrics {
+        let pool = self.pool.clone();
+        pool.install(|| self.step_in_pool());
+        &self.metrics
+    }
+
+    fn step_in_pool(&mut self) {
         let start = Instant::now();
         self.advance_fades();
         let mut n = self.choose_substeps();
@@ -300,7 +312,6 @@ impl World {
         self.time += self.dt;
         self.finish_step(&mut m, start);
         self.metrics = m;
-        &self.metrics
     }
 
     /// Lets the surface settle where the primitives are, without moving them or advancing time:
@@ -398,15 +409,16 @@ impl World {
     pub fn seed_residuals(&self) -> Vec<f64> {
         let n = self.n_seeds;
         let mut out = Vec::new();
+        let mut near = Vec::new();
         for i in 0..self.bodies {
-            let nbrs = self.nbrs.of(i);
+            crate::sector::gather(&self.prims, self.nbrs.of(i), i, &mut near);
             for k in 0..n {
                 let s = &self.seeds[i * n + k];
                 if s.flags & (crate::state::flags::CLAMPED | crate::state::flags::COLLAPSED | crate::state::flags::AT_MAX) != 0 {
                     continue;
                 }
                 let u = self.axes[k];
-                let (h, _, _) = crate::field::seed_sample(&self.prims, nbrs, i, self.prims.pos[i] + u * s.t, u);
+                let (h, _, _) = crate::field::seed_sample(&near, self.prims.pos[i] + u * s.t, u);
                 out.push(h.abs());
             }
         }
@@ -464,7 +476,8 @@ impl World {
         let r_max = self.prims.radius.iter().copied().fold(0.0, f64::max);
         let margin = DVec2::splat(r_max);
         self.grid.rebuild(&self.prims.pos, -margin, self.size + margin, 2.0 * r_max.max(1.0));
-        self.nbrs.rebuild(&self.grid, &self.prims.pos, &self.prims.radius, &self.prims.object, self.bodies);
+        let (nbrs, grid, prims, bodies) = (&mut self.nbrs, &self.grid, &self.prims, self.bodies);
+        self.pool.install(|| nbrs.rebuild(grid, &prims.pos, &prims.radius, &prims.object, bodies));
         m.phase_ms.neighbours += ms(t);
     }
 
@@ -483,13 +496,24 @@ impl World {
             fusion: self.fusion_possible,
         };
         let n = self.n_seeds;
+        // tasks of `per` primitives, each with one sector scratch (its buffers settle at the
+        // largest neighbourhood of its primitives instead of growing per primitive)
+        let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
+        let tasks = self.bodies.div_ceil(per);
+        if self.sectors.len() < tasks {
+            self.sectors.resize_with(tasks, Default::default);
+        }
         let seeds = &mut self.seeds;
         let outs = &mut self.outs;
+        let sectors = &mut self.sectors[..tasks];
         let affected = &self.affected;
         self.pool.install(|| {
-            seeds.par_chunks_mut(n).zip(outs.par_iter_mut()).enumerate().for_each(|(i, (s, o))| {
-                if !only_affected || affected[i] {
-                    migrate_primitive(&ctx, i, s, o, pass);
+            seeds.par_chunks_mut(n * per).zip(outs.par_chunks_mut(per)).zip(sectors.par_iter_mut()).enumerate().for_each(|(c, ((s, o), sc))| {
+                for (k, (s, o)) in s.chunks_mut(n).zip(o.iter_mut()).enumerate() {
+                    let i = c * per + k;
+                    if !only_affected || affected[i] {
+                        migrate_primitive(&ctx, i, s, o, sc, pass);
+                    }
                 }
             });
         });

@@ -1,0 +1,236 @@
+//! Sector lists: the neighbours that can reach each wedge of a primitive's seeds.
+//!
+//! A seed's evaluations of `G_i` (eqs. [1], [4], [5]) run over every neighbour of its
+//! primitive, but neighbour `j` adds to the sum only where the point lies within `R_j` of
+//! `x_j`. Seeds move little from one migration to the next (frame coherence, section 2.2), so
+//! the seeds are grouped into sectors of [`SEEDS_PER_SECTOR`] consecutive axes, each seed gets
+//! a window `[t - WINDOW R_i, t + WINDOW R_i]` around its starting distance, and each sector
+//! keeps the neighbours whose disc of influence meets the bounding box of its seeds' windows.
+//! An evaluation inside its seed's window reads the sector's list; one outside it (rare) reads
+//! the full list. Both keep the neighbour list's order, so every field sum, and so the whole
+//! step, has the same bits as a sum over all neighbours: culling changes the cost only.
+//!
+//! Both lists hold the neighbours' data gathered into one contiguous array (centre, `R^2`,
+//! `1 / R^2`, strength, relation to `i`), so an evaluation reads memory in order instead of
+//! following indices into the primitive arrays.
+
+use glam::DVec2;
+
+use crate::state::{Primitives, NONE};
+
+/// Consecutive seeds that share a sector list (4 to 15 cost about the same, measured in
+/// instructions on the funnel and rain scenes).
+pub const SEEDS_PER_SECTOR: usize = 8;
+
+/// Shortest neighbour list worth sector lists (below it every seed reads the full list).
+pub const MIN_NEIGHBOURS: usize = 12;
+
+/// Half-width of a seed's window, as a fraction of its primitive's radius of influence.
+pub const WINDOW: f64 = 0.1;
+
+/// How a neighbour relates to the primitive whose seeds are evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Kind {
+    /// The primitive itself.
+    #[default]
+    Own,
+    /// Another body primitive of the same object (it may invalidate the seed, eq. [3]).
+    SameBody,
+    /// A bulge of the same object (it adds to the field but never invalidates).
+    SameBulge,
+    /// A primitive of another object (its object's field may contract the seed, eq. [5]).
+    Other,
+}
+
+/// One neighbour as an evaluation reads it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Near {
+    pub pos: DVec2,
+    pub r2: f64,
+    pub inv_r2: f64,
+    pub strength: f64,
+    pub radius: f64,
+    pub j: u32,
+    pub object: u32,
+    pub kind: Kind,
+    /// First of its object in the list it is in (the evaluation closes the previous object's
+    /// blended field here).
+    pub new_group: bool,
+}
+
+/// One primitive's gathered neighbours and its sector lists (buffers reused between calls).
+#[derive(Clone, Debug, Default)]
+pub struct Sectors {
+    all: Vec<Near>,
+    lists: Vec<Near>,
+    start: Vec<u32>,
+    window: Vec<(f64, f64)>,
+}
+
+impl Sectors {
+    /// Gathers the neighbours `nbrs` (sorted by object) of primitive `i`.
+    pub fn gather(&mut self, prims: &Primitives, nbrs: &[u32], i: usize) {
+        gather(prims, nbrs, i, &mut self.all);
+        self.lists.clear();
+        self.start.clear();
+        self.window.clear();
+    }
+
+    /// Every neighbour.
+    pub fn all(&self) -> &[Near] {
+        &self.all
+    }
+
+    /// Builds the sector lists (none for a short neighbour list) for seeds along `axes` from centre `x`, seed `k` starting at
+    /// `start(k)`, every evaluation within `[0, t_max]`.
+    pub fn build(&mut self, x: DVec2, axes: &[DVec2], start: impl Fn(usize) -> f64, t_max: f64) {
+        self.window.clear();
+        self.lists.clear();
+        self.start.clear();
+        if self.all.len() < MIN_NEIGHBOURS {
+            return;
+        }
+        let delta = WINDOW * t_max;
+        self.window.extend((0..axes.len()).map(|k| {
+            let t = start(k);
+            if t.is_finite() {
+                ((t - delta).max(0.0), (t + delta).min(t_max))
+            } else {
+                (1.0, 0.0) // an empty window: every evaluation reads the full list
+            }
+        }));
+        self.start.push(0);
+        let eps = 1e-9 * t_max.max(1.0);
+        for first in (0..axes.len()).step_by(SEEDS_PER_SECTOR) {
+            let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+            for k in first..(first + SEEDS_PER_SECTOR).min(axes.len()) {
+                let (a, b) = self.window[k];
+                if a <= b {
+                    for p in [x + axes[k] * a, x + axes[k] * b] {
+                        lo = lo.min(p);
+                        hi = hi.max(p);
+                    }
+                }
+            }
+            if lo.x <= hi.x {
+                let mut last = NONE;
+                for n in &self.all {
+                    let reach = n.radius + eps;
+                    if (n.pos - n.pos.clamp(lo, hi)).length_squared() < reach * reach {
+                        self.lists.push(Near { new_group: n.object != last, ..*n });
+                        last = n.object;
+                    }
+                }
+            }
+            self.start.push(self.lists.len() as u32);
+        }
+    }
+
+    /// The list an evaluation of seed `k` at distance `t` reads.
+    #[inline]
+    pub fn list(&self, k: usize, t: f64) -> &[Near] {
+        let Some(&(a, b)) = self.window.get(k) else {
+            return &self.all;
+        };
+        if t >= a && t <= b {
+            let s = k / SEEDS_PER_SECTOR;
+            &self.lists[self.start[s] as usize..self.start[s + 1] as usize]
+        } else {
+            &self.all
+        }
+    }
+}
+
+/// Gathers the neighbours `nbrs` (sorted by object) of primitive `i` into `out`.
+pub fn gather(prims: &Primitives, nbrs: &[u32], i: usize, out: &mut Vec<Near>) {
+    out.clear();
+    let obj_i = prims.object[i];
+    let mut last = NONE;
+    for &j in nbrs {
+        let j = j as usize;
+        let (object, r) = (prims.object[j], prims.radius[j]);
+        let kind = if j == i {
+            Kind::Own
+        } else if object != obj_i {
+            Kind::Other
+        } else if prims.bulge_of[j] == NONE {
+            Kind::SameBody
+        } else {
+            Kind::SameBulge
+        };
+        out.push(Near {
+            pos: prims.pos[j],
+            r2: r * r,
+            inv_r2: 1.0 / (r * r),
+            strength: prims.strength[j],
+            radius: r,
+            j: j as u32,
+            object,
+            kind,
+            new_group: object != last,
+        });
+        last = object;
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::field::seed_sample;
+    use crate::state::{axes, Primitive};
+
+    /// Primitive 0 at the origin among `others` (offset, radius, object, bulge of 0 or not).
+    fn crowd(others: &[(f64, f64, f64, u32, bool)]) -> (Primitives, Vec<u32>) {
+        let mut p = Primitives::default();
+        let base = Primitive { id: 0, pos: DVec2::ZERO, vel: DVec2::ZERO, mass: 1.0, radius: 80.0, strength: 1.0, material: 0, object: 0, bulge_of: NONE };
+        p.push(base);
+        for (k, &(x, y, r, object, bulge)) in others.iter().enumerate() {
+            let bulge_of = if bulge { 0 } else { NONE };
+            p.push(Primitive { id: k as u32 + 1, pos: DVec2::new(x, y), radius: r, object, bulge_of, strength: 0.3 + r / 100.0, ..base });
+        }
+        let mut nbrs: Vec<u32> = (0..p.len() as u32).filter(|&j| p.pos[j as usize].length() < 80.0 + p.radius[j as usize]).collect();
+        nbrs.sort_unstable_by_key(|&j| (p.object[j as usize], j));
+        (p, nbrs)
+    }
+
+    proptest! {
+        /// Inside its window a seed's sector list gives the very bits of the full list.
+        #[test]
+        fn sector_lists_give_the_full_lists_bits(
+            others in prop::collection::vec((-150.0..150.0f64, -150.0..150.0f64, 20.0..80.0f64, 0u32..4, any::<bool>()), 12..40),
+            starts in prop::collection::vec(0.0..80.0f64, 60),
+            offsets in prop::collection::vec(-1.0..1.0f64, 60),
+        ) {
+            let (p, nbrs) = crowd(&others);
+            let ax = axes(60);
+            let mut s = Sectors::default();
+            s.gather(&p, &nbrs, 0);
+            s.build(DVec2::ZERO, &ax, |k| starts[k], 80.0);
+            for k in 0..60 {
+                let t = (starts[k] + offsets[k] * WINDOW * 80.0).clamp(0.0, 80.0);
+                let list = s.list(k, t);
+                let (h, dh, a) = seed_sample(list, ax[k] * t, ax[k]);
+                let (h0, dh0, b) = seed_sample(s.all(), ax[k] * t, ax[k]);
+                prop_assert_eq!((h.to_bits(), dh.to_bits(), a.dominant_j, a.own.to_bits()), (h0.to_bits(), dh0.to_bits(), b.dominant_j, b.own.to_bits()));
+            }
+        }
+    }
+
+    #[test]
+    fn a_far_wedge_drops_a_neighbour_and_a_point_outside_the_window_reads_all() {
+        // 13 neighbours all on the +x side; seed 30 points along -x
+        let others: Vec<_> = (0..13).map(|k| (60.0 + k as f64, 0.0, 40.0, 1, false)).collect();
+        let (p, nbrs) = crowd(&others);
+        let ax = axes(60);
+        let mut s = Sectors::default();
+        s.gather(&p, &nbrs, 0);
+        s.build(DVec2::ZERO, &ax, |_| 40.0, 80.0);
+        assert_eq!(s.all().len(), 14);
+        assert_eq!(s.list(30, 40.0).len(), 1, "only the primitive itself reaches the -x wedge");
+        assert_eq!(s.list(0, 40.0).len(), 14, "every neighbour reaches the +x wedge");
+        assert_eq!(s.list(30, 60.0).len(), 14, "outside the window: the full list");
+    }
+}

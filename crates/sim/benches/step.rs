@@ -32,9 +32,9 @@ fn root_finder(c: &mut Criterion) {
         let (f1, g1) = field_and_gradient(p - x1, 80.0, 1.0);
         (f0 + f1 - isoblob_sim::ISO, (g0 + g1).dot(u), ())
     };
-    let root = migrate_with(Method::Safeguarded, 40.0, 80.0, 1e-10, g).t;
+    let root = migrate_with(Method::Safeguarded, 40.0, 80.0, 1e-10, 0.0, g).t;
     for method in Method::ALL {
-        c.bench_function(&format!("root/{}", method.name()), |b| b.iter(|| migrate_with(method, black_box(root - 5.0), 80.0, 1e-10, g)));
+        c.bench_function(&format!("root/{}", method.name()), |b| b.iter(|| migrate_with(method, black_box(root - 5.0), 80.0, 1e-10, 0.0, g)));
     }
 }
 

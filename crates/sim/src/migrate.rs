@@ -61,6 +61,8 @@ pub struct Ctx<'a> {
     pub contact: ContactParams,
     pub tolerance: f64,
     pub method: Method,
+    /// `solver.track` in a step, 0 elsewhere.
+    pub track: f64,
     /// Whether any pair of materials may fuse (else fusion checks are skipped).
     pub fusion: bool,
 }
@@ -165,7 +167,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
         let t_hi = hit.map_or(r, |h| h.t);
         let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
-        let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, |t| seed_sample(sectors.list(k, t), x + u * t, u));
+        let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, ctx.track * r, |t| seed_sample(sectors.list(k, t), x + u * t, u));
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
         let s = m.sample;

@@ -59,11 +59,12 @@ impl Method {
     }
 }
 
-/// Migrates a seed with the given method (see [`migrate`] for the contract).
-pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
+/// Migrates a seed with the given method (see [`migrate`] for the contract; `track` is
+/// [`migrate_tracking`]'s, used by `Safeguarded` only).
+pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, track: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
     match method {
-        Method::Safeguarded => migrate(t_prev, t_hi, tol, eval),
-        Method::Bisection => migrate_inner(t_prev, t_hi, tol, &mut eval, false),
+        Method::Safeguarded => migrate_inner(t_prev, t_hi, tol, track, &mut eval, true),
+        Method::Bisection => migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, false),
         Method::Newton | Method::Secant => {
             let clamp = |t: f64| if t.is_finite() { t.clamp(0.0, t_hi) } else { 0.5 * t_hi };
             let mut t = clamp(t_prev);
@@ -102,10 +103,20 @@ pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, m
 /// Migrates a seed from `t_prev` to a root in `[0, t_hi]`. `eval(t)` returns
 /// `(h, dh/dt, sample)`; `tol` bounds `|h|` at a root.
 pub fn migrate<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
-    migrate_inner(t_prev, t_hi, tol, &mut eval, true)
+    migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, true)
 }
 
-fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
+/// [`migrate`] as the step tracks a moving surface: a Newton step of at most `track` (a
+/// distance) from an evaluated point, inside the bracket, is taken without evaluating its end.
+/// The seed then lies within about `|h''/h'| track^2 / 2` of the root (quadratic convergence),
+/// and the returned `h` and sample are those of the point the step left from; the next
+/// substep's migration starts there. With the surface moving a fraction of a unit per
+/// substep, most seeds cost one evaluation instead of two or three.
+pub fn migrate_tracking<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
+    migrate_inner(t_prev, t_hi, tol, track, &mut eval, true)
+}
+
+fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
     let tol_t = 1e-12 * t_hi.max(1.0);
     let mut t = if t_prev.is_finite() { t_prev.clamp(0.0, t_hi) } else { 0.5 * t_hi };
     let (mut h, mut dh, mut s) = eval(t);
@@ -162,6 +173,9 @@ fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, eval: &mut impl FnMu
             }
             (None, None) => unreachable!("every evaluated point sets one end"),
         };
+        if next == newton && (next - t).abs() <= track {
+            return Migration { t: next, h, sample: s, evals, ending: Ending::Root };
+        }
         t = next;
         (h, dh, s) = eval(t);
         evals += 1;
@@ -203,13 +217,35 @@ mod tests {
             (f - 0.5, df * 2.0 * t / 6400.0, ())
         };
         for m in Method::ALL {
-            let r = migrate_with(m, 35.0, 80.0, 1e-12, h);
+            let r = migrate_with(m, 35.0, 80.0, 1e-12, 0.0, h);
             assert!((r.t - 40.0).abs() < 1e-8, "{m:?}: {}", r.t);
             assert_eq!(r.ending, Ending::Root);
         }
-        let bis = migrate_with(Method::Bisection, 35.0, 80.0, 1e-12, h).evals;
-        let safe = migrate_with(Method::Safeguarded, 35.0, 80.0, 1e-12, h).evals;
+        let bis = migrate_with(Method::Bisection, 35.0, 80.0, 1e-12, 0.0, h).evals;
+        let safe = migrate_with(Method::Safeguarded, 35.0, 80.0, 1e-12, 0.0, h).evals;
         assert!(safe < bis, "safeguarded {safe} vs bisection {bis}");
+    }
+
+    #[test]
+    fn tracking_takes_a_short_newton_step_unchecked_and_a_long_one_checked() {
+        let h = |t: f64| {
+            let (f, df) = crate::kernel::wyvill_dq(t * t / 6400.0);
+            (f - 0.5, df * 2.0 * t / 6400.0, ())
+        };
+        // 0.3 off: one evaluation, and quadratic convergence leaves it within 1e-3 of the root
+        let m = migrate_tracking(39.7, 80.0, 1e-12, 0.4, h);
+        assert_eq!((m.evals, m.ending), (1, Ending::Root));
+        assert!((m.t - 40.0).abs() < 1e-3 && (m.t - 40.0).abs() > 0.0, "{}", m.t);
+        // its sample is the point it left from
+        assert_eq!(m.h, h(39.7).0);
+        // 5 off: the first step is longer than `track`, so its end is evaluated; the search
+        // stops one evaluation short of the full one
+        let far = migrate_tracking(35.0, 80.0, 1e-12, 0.4, h);
+        let full = migrate(35.0, 80.0, 1e-12, h);
+        assert!(far.evals >= 2 && far.evals < full.evals, "{} vs {}", far.evals, full.evals);
+        assert!((far.t - 40.0).abs() < 1e-3, "{}", far.t);
+        // no tracking: the full search
+        assert_eq!(migrate_tracking(35.0, 80.0, 1e-12, 0.0, h).t, full.t);
     }
 
     #[test]

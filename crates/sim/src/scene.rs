@@ -111,11 +111,15 @@ pub struct SolverParams {
     pub max_substeps: u32,
     /// Root-finding method of seed migration (default `Safeguarded`).
     pub root: crate::root::Method,
+    /// Within a step, a `Safeguarded` Newton step shorter than this fraction of the radius of
+    /// influence is taken without evaluating its end (see `root::migrate_tracking`); 0 turns
+    /// it off. `World::relax` always converges to `tolerance`.
+    pub track: f64,
 }
 
 impl Default for SolverParams {
     fn default() -> Self {
-        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded }
+        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005 }
     }
 }
 

@@ -89,6 +89,9 @@ pub fn validate(scene: &Scene, origin: &str) -> Result<(), SceneError> {
     if !(s.cfl.is_finite() && s.cfl > 0.0 && s.cfl <= 1.0) {
         return bad("solver.cfl".into(), format!("{} must be in (0, 1]", s.cfl));
     }
+    if !(s.track.is_finite() && (0.0..=0.05).contains(&s.track)) {
+        return bad("solver.track".into(), format!("{} must be in [0, 0.05] (a fraction of the radius of influence)", s.track));
+    }
     if !(1..=1024).contains(&s.max_substeps) {
         return bad("solver.max_substeps".into(), format!("{} must be in 1..=1024", s.max_substeps));
     }

@@ -29,8 +29,13 @@
 //!   the diameter `R`, and both objects' seeds push the reduced mass `m/2`), and cohesion adds
 //!   `6 (1 + CORE_STIFFNESS) k_coh` (six neighbours in a packed object) to primitives of objects
 //!   with several of them, and the contact core (see `core`) its `k / m` where it is engaged;
-//! - `n_damp = ceil(h max_i (k_c lambda L_i + 6 c_coh) / m_i)`, `L_i` the contact load
-//!   `sum (-c) w` of the last substep (explicit damping is stable for `h c / m < 2`; this keeps 1);
+//! - `n_damp`: the least `n` with `(h_n omega_max)^2 + 2 h_n gamma_max <= DAMPED_BUDGET` (3),
+//!   `h_n = h / n`, `gamma_max = max_i (k_c lambda L_i + 6 c_coh) / m_i`, `L_i` the contact load
+//!   `sum (-c) w` of the last substep: symplectic Euler with explicit damping,
+//!   `v' = v - h (omega^2 x + gamma v)`, `x' = x + h v'`, has the step matrix of trace
+//!   `2 - (h omega)^2 - h gamma` and determinant `1 - h gamma`, stable (Jury) for
+//!   `(h omega)^2 + 2 h gamma <= 4`; the bound keeps 3/4 of that (session 2 kept `h gamma <= 1`
+//!   on its own, 1.5 to 2 times the substeps of a pile);
 //! - `n_cfl = ceil(h v_max / (solver.cfl r_min))`: no centre moves more than a quarter of its
 //!   visible radius in a substep.
 
@@ -54,6 +59,10 @@ use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Sit
 use crate::scene_file::{validate, SceneError};
 use crate::sector::Sectors;
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
+
+/// Bound on `(h omega)^2 + 2 h gamma` of a substep (3/4 of the stability limit 4 of symplectic
+/// Euler with explicit damping): the damping bound `n_damp` of `choose_substeps`.
+pub const DAMPED_BUDGET: f64 = 3.0;
 
 /// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
 pub const CLEARANCE: f64 = 0.05;
@@ -128,6 +137,8 @@ pub struct World {
     pub(crate) contact_scratch: Vec<(u32, Touching, u32, DVec2, f64)>,
     pub(crate) area_scratch: Boundaries,
     pub(crate) snapshot: Snapshot,
+    /// The tracking step of the migrations under way (`solver.track` in a step, else 0).
+    pub(crate) track: f64,
 }
 
 impl World {
@@ -250,6 +261,7 @@ impl World {
             contact_scratch: Vec::new(),
             area_scratch: Boundaries::default(),
             snapshot: Snapshot::default(),
+            track: 0.0,
             scene,
         };
         Ok(w)
@@ -284,10 +296,12 @@ impl World {
             m = StepMetrics { step: self.step + 1, ..Default::default() };
             let h = self.dt / n as f64;
             let update = self.volume_active();
+            self.track = self.solver.track;
             for k in 0..n {
                 self.surface(update && k + 1 == n, &mut m);
                 self.integrate(h, &mut m);
             }
+            self.track = 0.0;
             let Some((i, cause)) = self.fault() else {
                 if let Some(e) = event.as_mut() {
                     e.recovered = true;
@@ -357,7 +371,10 @@ impl World {
             self.bulge_sites.clear();
             self.neighbours(m);
             self.migrate(Pass::BulgeFree, false, m);
+            // the passes with bulges measure areas for the controller: they converge fully
+            let track = std::mem::take(&mut self.track);
             self.place_bulges(m);
+            self.track = track;
         } else {
             self.neighbours(m);
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
@@ -465,7 +482,10 @@ impl World {
             }
         }
         let n_stiff = (h * rate2.sqrt() / self.solver.omega_h).ceil();
-        let n_damp = (h * damp).ceil();
+        // symplectic Euler with explicit damping is stable for (h omega)^2 + 2 h gamma <= 4;
+        // the damping bound keeps that within DAMPED_BUDGET, with omega the stiffness bound's
+        let (hg, hw2) = (h * damp, h * h * rate2);
+        let n_damp = ((hg + (hg * hg + DAMPED_BUDGET * hw2).sqrt()) / DAMPED_BUDGET).ceil();
         let n_cfl = if r_min.is_finite() { (h * v_max / (self.solver.cfl * r_min)).ceil() } else { 1.0 };
         let n = n_stiff.max(n_damp).max(n_cfl).max(1.0);
         (n.min(self.solver.max_substeps as f64)) as u32
@@ -493,6 +513,7 @@ impl World {
             contact: self.contact,
             tolerance: self.solver.tolerance,
             method: self.solver.root,
+            track: self.track,
             fusion: self.fusion_possible,
         };
         let n = self.n_seeds;

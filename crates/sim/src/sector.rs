@@ -6,8 +6,10 @@
 //! the seeds are grouped into sectors of [`SEEDS_PER_SECTOR`] consecutive axes, each seed gets
 //! a window `[t - WINDOW R_i, t + WINDOW R_i]` around its starting distance, and each sector
 //! keeps the neighbours whose disc of influence meets the bounding box of its seeds' windows.
-//! An evaluation inside its seed's window reads the sector's list; one outside it (rare) reads
-//! the full list. Both keep the neighbour list's order, so every field sum, and so the whole
+//! Of another object's group only the ones whose blended field can exceed `Iso` somewhere in
+//! the box are kept (a bound: each member at its least distance to the box); elsewhere its
+//! contraction `min(0, Iso - F_B)` is zero. An evaluation inside its seed's window reads the
+//! sector's list; one outside it (rare) reads the full list. Both keep the neighbour list's order, so every field sum, and so the whole
 //! step, has the same bits as a sum over all neighbours: culling changes the cost only.
 //!
 //! Both lists hold the neighbours' data gathered into one contiguous array (centre, `R^2`,
@@ -16,6 +18,7 @@
 
 use glam::DVec2;
 
+use crate::kernel::{wyvill, ISO};
 use crate::state::{Primitives, NONE};
 
 /// Consecutive seeds that share a sector list (4 to 15 cost about the same, measured in
@@ -23,7 +26,7 @@ use crate::state::{Primitives, NONE};
 pub const SEEDS_PER_SECTOR: usize = 8;
 
 /// Shortest neighbour list worth sector lists (below it every seed reads the full list).
-pub const MIN_NEIGHBOURS: usize = 12;
+pub const MIN_NEIGHBOURS: usize = 8;
 
 /// Half-width of a seed's window, as a fraction of its primitive's radius of influence.
 pub const WINDOW: f64 = 0.1;
@@ -113,13 +116,29 @@ impl Sectors {
                 }
             }
             if lo.x <= hi.x {
-                let mut last = NONE;
-                for n in &self.all {
-                    let reach = n.radius + eps;
-                    if (n.pos - n.pos.clamp(lo, hi)).length_squared() < reach * reach {
-                        self.lists.push(Near { new_group: n.object != last, ..*n });
-                        last = n.object;
+                let mut k = 0;
+                while k < self.all.len() {
+                    // one object's group: its members that reach the box, and a bound on its
+                    // blended field anywhere in the box (each member at its least distance)
+                    let first_kept = self.lists.len();
+                    let mut bound = 0.0;
+                    let mut e = k;
+                    while e < self.all.len() && (e == k || !self.all[e].new_group) {
+                        let n = &self.all[e];
+                        let reach = n.radius + eps;
+                        let d2 = (n.pos - n.pos.clamp(lo, hi)).length_squared();
+                        if d2 < reach * reach {
+                            self.lists.push(Near { new_group: self.lists.len() == first_kept, ..*n });
+                            bound += n.strength * wyvill(d2 * n.inv_r2 * (1.0 - 1e-9));
+                        }
+                        e += 1;
                     }
+                    // another object whose field stays below Iso in the box never contracts
+                    // the seeds there (c_B = min(0, Iso - F_B) = 0): its group adds nothing
+                    if self.all[k].kind == Kind::Other && bound < ISO - 1e-9 {
+                        self.lists.truncate(first_kept);
+                    }
+                    k = e;
                 }
             }
             self.start.push(self.lists.len() as u32);

@@ -21,11 +21,12 @@ use glam::DVec2;
 use crate::kernel::{wyvill, ISO};
 use crate::state::{Primitives, NONE};
 
-/// Consecutive seeds that share a sector list (4 to 15 cost about the same, measured in
-/// instructions on the funnel and rain scenes).
+/// Consecutive seeds that share a sector list (4 to 15 cost within a few percent of each other,
+/// counted in instructions and mispredicted branches on the funnel and rain scenes).
 pub const SEEDS_PER_SECTOR: usize = 8;
 
-/// Shortest neighbour list worth sector lists (below it every seed reads the full list).
+/// Shortest neighbour list worth sector lists (below it every seed reads the full list; 5 to 12
+/// cost about the same).
 pub const MIN_NEIGHBOURS: usize = 8;
 
 /// Half-width of a seed's window, as a fraction of its primitive's radius of influence.
@@ -121,7 +122,9 @@ impl Sectors {
                     // one object's group: its members that reach the box, and a bound on its
                     // blended field anywhere in the box (each member at its least distance)
                     let first_kept = self.lists.len();
-                    let mut bound = 0.0;
+                    let other = self.all[k].kind == Kind::Other;
+                    // the own object's group is always kept: start its bound at Iso
+                    let mut bound = if other { 0.0 } else { ISO };
                     let mut e = k;
                     while e < self.all.len() && (e == k || !self.all[e].new_group) {
                         let n = &self.all[e];
@@ -129,13 +132,15 @@ impl Sectors {
                         let d2 = (n.pos - n.pos.clamp(lo, hi)).length_squared();
                         if d2 < reach * reach {
                             self.lists.push(Near { new_group: self.lists.len() == first_kept, ..*n });
-                            bound += n.strength * wyvill(d2 * n.inv_r2 * (1.0 - 1e-9));
+                            if bound < ISO {
+                                bound += n.strength * wyvill(d2 * n.inv_r2 * (1.0 - 1e-9));
+                            }
                         }
                         e += 1;
                     }
                     // another object whose field stays below Iso in the box never contracts
                     // the seeds there (c_B = min(0, Iso - F_B) = 0): its group adds nothing
-                    if self.all[k].kind == Kind::Other && bound < ISO - 1e-9 {
+                    if other && bound < ISO - 1e-9 {
                         self.lists.truncate(first_kept);
                     }
                     k = e;

@@ -107,10 +107,10 @@ impl Sectors {
         let eps = 1e-9 * t_max.max(1.0);
         for first in (0..axes.len()).step_by(SEEDS_PER_SECTOR) {
             let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-            for k in first..(first + SEEDS_PER_SECTOR).min(axes.len()) {
-                let (a, b) = self.window[k];
+            let end = (first + SEEDS_PER_SECTOR).min(axes.len());
+            for (&(a, b), &u) in self.window[first..end].iter().zip(&axes[first..end]) {
                 if a <= b {
-                    for p in [x + axes[k] * a, x + axes[k] * b] {
+                    for p in [x + u * a, x + u * b] {
                         lo = lo.min(p);
                         hi = hi.max(p);
                     }

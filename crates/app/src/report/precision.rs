@@ -67,6 +67,8 @@ fn roots(b: &Budget, out: &Out, md: &mut String) -> Result<()> {
             let mut s = base.clone();
             s.solver.root = method;
             s.solver.tolerance = tol;
+            // the root finders as such: the step's tracking (safeguarded only) is off here
+            s.solver.track = 0.0;
             let mut w = world(&s)?;
             let warm = (b.stability_steps / 2).max(10);
             for _ in 0..warm {
@@ -99,7 +101,7 @@ fn roots(b: &Budget, out: &Out, md: &mut String) -> Result<()> {
     }
     out.csv("root_finder.csv", "method,tolerance,step_ms,evals_per_seed,residual_max,position_error_max", &rows)?;
     out.png("precision_root.png", 800, 520, &[panel("Seed migration: error against time per step (funnel-18-high)", "log10 ms per step", "log10 max seed position error", series)])?;
-    write!(md, "### 1a. Seed migration\n\n`funnel-18-high`, each method and tolerance run from the start; after the timed steps the seeds are migrated once more where they are, their residual `|G - Iso|` taken, and then migrated with the safeguarded method at 1e-14: the largest change is the position error.\n\n![root finder](precision_root.png)\n\n{table}\n")?;
+    write!(md, "### 1a. Seed migration\n\n`funnel-18-high`, each method and tolerance run from the start; after the timed steps the seeds are migrated once more where they are, their residual `|G - Iso|` taken, and then migrated with the safeguarded method at 1e-14: the largest change is the position error. Tracking (`solver.track`: the step takes a Newton step shorter than 0.005 R without evaluating its end) is off in this table, so that each method converges to its tolerance; the shipped step uses it, with about a quarter fewer evaluations per seed.\n\n![root finder](precision_root.png)\n\n{table}\n")?;
     Ok(())
 }
 

@@ -3,7 +3,7 @@
 //! One step is one frame of simulated time (`scene.dt`, 1/60 s by default), made of substeps.
 //! Each substep:
 //! 1. rebuilds the uniform grid and the neighbour lists;
-//! 2. migrates every seed (in parallel, one primitive per task) and sums the reactions of the
+//! 2. migrates every seed (in parallel, a few primitives per task) and sums the reactions of the
 //!    squashed seeds;
 //! 3. rebuilds the influence graph from the invalidation and fusion edges (objects);
 //! 4. adds gravity and cohesion, and integrates with symplectic Euler, sweeping each centre
@@ -35,7 +35,7 @@
 //!   `v' = v - h (omega^2 x + gamma v)`, `x' = x + h v'`, has the step matrix of trace
 //!   `2 - (h omega)^2 - h gamma` and determinant `1 - h gamma`, stable (Jury) for
 //!   `(h omega)^2 + 2 h gamma <= 4`; the bound keeps 3/4 of that (session 2 kept `h gamma <= 1`
-//!   on its own, 1.5 to 2 times the substeps of a pile);
+//!   on its own: 1.4 times the substeps of the landing `rain-1000` pile);
 //! - `n_cfl = ceil(h v_max / (solver.cfl r_min))`: no centre moves more than a quarter of its
 //!   visible radius in a substep.
 

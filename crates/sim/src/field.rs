@@ -10,7 +10,7 @@
 use glam::DVec2;
 
 use crate::kernel::{field_and_gradient_q, ISO};
-use crate::sector::{Kind, Near};
+use crate::sector::{group_end, Kind, Near};
 use crate::state::{Primitives, NONE};
 
 /// What one evaluation tells about the point, besides `G` itself.
@@ -101,10 +101,7 @@ pub struct Contracting<'a> {
 pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, mut f: impl FnMut(Contracting<'a>)) {
     let mut k = 0;
     while k < near.len() {
-        let mut e = k + 1;
-        while e < near.len() && !near[e].new_group {
-            e += 1;
-        }
+        let e = group_end(near, k);
         if near[k].kind == Kind::Other {
             let members = &near[k..e];
             let (mut field, mut gradient, mut vel) = (0.0, DVec2::ZERO, DVec2::ZERO);

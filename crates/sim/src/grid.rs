@@ -123,9 +123,10 @@ impl Neighbours {
         self.start.clear();
         self.list.clear();
         self.start.push(0);
+        let mut end = 0;
         for (list, lens) in &self.parts[..chunks] {
             for &n in lens {
-                let end = self.start.last().copied().unwrap_or(0) + n;
+                end += n;
                 self.start.push(end);
             }
             self.list.extend_from_slice(list);

@@ -131,8 +131,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
     let alone = prims.strength[i] == 1.0 && is_alone(prims, nbrs, i);
     if !alone {
-        sectors.gather(prims, nbrs, i);
-        sectors.build(x, ctx.axes, |k| if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
+        sectors.build(prims, nbrs, i, x, ctx.axes, |k| if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
     }
     let sectors = &*sectors;
     for (k, seed) in seeds.iter_mut().enumerate() {
@@ -223,8 +222,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 out.force += force;
                 for n in b.members {
                     let d = p - n.pos;
-                    if d.length_squared() < n.r2 {
-                        let fj = crate::kernel::field_and_gradient(d, n.radius, n.strength).0;
+                    let d2 = d.length_squared();
+                    if d2 < n.r2 {
+                        let fj = crate::kernel::field_and_gradient_q(d, d2 * n.inv_r2, n.inv_r2, n.strength).0;
                         out.reactions.push((n.j, -force * (fj / b.field)));
                     }
                 }

@@ -59,8 +59,14 @@ impl Method {
     }
 }
 
-/// Migrates a seed with the given method (see [`migrate`] for the contract; `track` is
-/// [`migrate_tracking`]'s, used by `Safeguarded` only).
+/// Migrates a seed with the given method (see [`migrate`] for the contract).
+///
+/// `track` (a distance; `Safeguarded` only, 0 turns it off) is how the step tracks a moving
+/// surface: a Newton step of at most `track` from an evaluated point, inside the bracket, is
+/// taken without evaluating its end. The seed then lies within about `|h''/h'| track^2 / 2` of
+/// the root (quadratic convergence), and the returned `h` and sample are those of the point the
+/// step left from; the next substep's migration starts there. With the surface moving a
+/// fraction of a unit per substep, most seeds cost one evaluation instead of two or three.
 pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, track: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
     match method {
         Method::Safeguarded => migrate_inner(t_prev, t_hi, tol, track, &mut eval, true),
@@ -104,16 +110,6 @@ pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, t
 /// `(h, dh/dt, sample)`; `tol` bounds `|h|` at a root.
 pub fn migrate<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
     migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, true)
-}
-
-/// [`migrate`] as the step tracks a moving surface: a Newton step of at most `track` (a
-/// distance) from an evaluated point, inside the bracket, is taken without evaluating its end.
-/// The seed then lies within about `|h''/h'| track^2 / 2` of the root (quadratic convergence),
-/// and the returned `h` and sample are those of the point the step left from; the next
-/// substep's migration starts there. With the surface moving a fraction of a unit per
-/// substep, most seeds cost one evaluation instead of two or three.
-pub fn migrate_tracking<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
-    migrate_inner(t_prev, t_hi, tol, track, &mut eval, true)
 }
 
 fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
@@ -233,19 +229,19 @@ mod tests {
             (f - 0.5, df * 2.0 * t / 6400.0, ())
         };
         // 0.3 off: one evaluation, and quadratic convergence leaves it within 1e-3 of the root
-        let m = migrate_tracking(39.7, 80.0, 1e-12, 0.4, h);
+        let m = migrate_with(Method::Safeguarded, 39.7, 80.0, 1e-12, 0.4, h);
         assert_eq!((m.evals, m.ending), (1, Ending::Root));
         assert!((m.t - 40.0).abs() < 1e-3 && (m.t - 40.0).abs() > 0.0, "{}", m.t);
         // its sample is the point it left from
         assert_eq!(m.h, h(39.7).0);
         // 5 off: the first step is longer than `track`, so its end is evaluated; the search
         // stops one evaluation short of the full one
-        let far = migrate_tracking(35.0, 80.0, 1e-12, 0.4, h);
+        let far = migrate_with(Method::Safeguarded, 35.0, 80.0, 1e-12, 0.4, h);
         let full = migrate(35.0, 80.0, 1e-12, h);
         assert!(far.evals >= 2 && far.evals < full.evals, "{} vs {}", far.evals, full.evals);
         assert!((far.t - 40.0).abs() < 1e-3, "{}", far.t);
         // no tracking: the full search
-        assert_eq!(migrate_tracking(35.0, 80.0, 1e-12, 0.0, h).t, full.t);
+        assert_eq!(migrate_with(Method::Safeguarded, 35.0, 80.0, 1e-12, 0.0, h).t, full.t);
     }
 
     #[test]

@@ -112,7 +112,7 @@ pub struct SolverParams {
     /// Root-finding method of seed migration (default `Safeguarded`).
     pub root: crate::root::Method,
     /// Within a step, a `Safeguarded` Newton step shorter than this fraction of the radius of
-    /// influence is taken without evaluating its end (see `root::migrate_tracking`); 0 turns
+    /// influence is taken without evaluating its end (see `root::migrate_with`); 0 turns
     /// it off. `World::relax` always converges to `tolerance`.
     pub track: f64,
 }

@@ -9,8 +9,9 @@
 //! Of another object's group only the ones whose blended field can exceed `Iso` somewhere in
 //! the box are kept (a bound: each member at its least distance to the box); elsewhere its
 //! contraction `min(0, Iso - F_B)` is zero. An evaluation inside its seed's window reads the
-//! sector's list; one outside it (rare) reads the full list. Both keep the neighbour list's order, so every field sum, and so the whole
-//! step, has the same bits as a sum over all neighbours: culling changes the cost only.
+//! sector's list; one outside it (rare) reads the full list. Both keep the neighbour list's
+//! order, so every field sum, and so the whole step, has the same bits as a sum over all
+//! neighbours: culling changes the cost only.
 //!
 //! Both lists hold the neighbours' data gathered into one contiguous array (centre, `R^2`,
 //! `1 / R^2`, strength, relation to `i`), so an evaluation reads memory in order instead of
@@ -72,22 +73,17 @@ pub struct Sectors {
 }
 
 impl Sectors {
-    /// Gathers the neighbours `nbrs` (sorted by object) of primitive `i`.
-    pub fn gather(&mut self, prims: &Primitives, nbrs: &[u32], i: usize) {
-        gather(prims, nbrs, i, &mut self.all);
-        self.lists.clear();
-        self.start.clear();
-        self.window.clear();
-    }
-
     /// Every neighbour.
     pub fn all(&self) -> &[Near] {
         &self.all
     }
 
-    /// Builds the sector lists (none for a short neighbour list) for seeds along `axes` from centre `x`, seed `k` starting at
-    /// `start(k)`, every evaluation within `[0, t_max]`.
-    pub fn build(&mut self, x: DVec2, axes: &[DVec2], start: impl Fn(usize) -> f64, t_max: f64) {
+    /// Gathers the neighbours `nbrs` (sorted by object) of primitive `i`, at centre `x`, and
+    /// builds the sector lists (none for a short neighbour list) for its seeds along `axes`,
+    /// seed `k` starting at `start(k)`, every evaluation within `[0, t_max]`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn build(&mut self, prims: &Primitives, nbrs: &[u32], i: usize, x: DVec2, axes: &[DVec2], start: impl Fn(usize) -> f64, t_max: f64) {
+        gather(prims, nbrs, i, &mut self.all);
         self.window.clear();
         self.lists.clear();
         self.start.clear();
@@ -121,13 +117,12 @@ impl Sectors {
                 while k < self.all.len() {
                     // one object's group: its members that reach the box, and a bound on its
                     // blended field anywhere in the box (each member at its least distance)
+                    let e = group_end(&self.all, k);
                     let first_kept = self.lists.len();
                     let other = self.all[k].kind == Kind::Other;
                     // the own object's group is always kept: start its bound at Iso
                     let mut bound = if other { 0.0 } else { ISO };
-                    let mut e = k;
-                    while e < self.all.len() && (e == k || !self.all[e].new_group) {
-                        let n = &self.all[e];
+                    for n in &self.all[k..e] {
                         let reach = n.radius + eps;
                         let d2 = (n.pos - n.pos.clamp(lo, hi)).length_squared();
                         if d2 < reach * reach {
@@ -136,7 +131,6 @@ impl Sectors {
                                 bound += n.strength * wyvill(d2 * n.inv_r2 * (1.0 - 1e-9));
                             }
                         }
-                        e += 1;
                     }
                     // another object whose field stays below Iso in the box never contracts
                     // the seeds there (c_B = min(0, Iso - F_B) = 0): its group adds nothing
@@ -163,6 +157,12 @@ impl Sectors {
             &self.all
         }
     }
+}
+
+/// End of the object group that starts at `k` in a gathered list.
+#[inline]
+pub fn group_end(near: &[Near], k: usize) -> usize {
+    near[k + 1..].iter().position(|n| n.new_group).map_or(near.len(), |e| k + 1 + e)
 }
 
 /// Gathers the neighbours `nbrs` (sorted by object) of primitive `i` into `out`.
@@ -197,7 +197,6 @@ pub fn gather(prims: &Primitives, nbrs: &[u32], i: usize, out: &mut Vec<Near>) {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use proptest::prelude::*;
@@ -231,8 +230,7 @@ mod tests {
             let (p, nbrs) = crowd(&others);
             let ax = axes(60);
             let mut s = Sectors::default();
-            s.gather(&p, &nbrs, 0);
-            s.build(DVec2::ZERO, &ax, |k| starts[k], 80.0);
+            s.build(&p, &nbrs, 0, DVec2::ZERO, &ax, |k| starts[k], 80.0);
             for k in 0..60 {
                 let t = (starts[k] + offsets[k] * WINDOW * 80.0).clamp(0.0, 80.0);
                 let list = s.list(k, t);
@@ -250,8 +248,7 @@ mod tests {
         let (p, nbrs) = crowd(&others);
         let ax = axes(60);
         let mut s = Sectors::default();
-        s.gather(&p, &nbrs, 0);
-        s.build(DVec2::ZERO, &ax, |_| 40.0, 80.0);
+        s.build(&p, &nbrs, 0, DVec2::ZERO, &ax, |_| 40.0, 80.0);
         assert_eq!(s.all().len(), 14);
         assert_eq!(s.list(30, 40.0).len(), 1, "only the primitive itself reaches the -x wedge");
         assert_eq!(s.list(0, 40.0).len(), 14, "every neighbour reaches the +x wedge");

@@ -137,8 +137,6 @@ pub struct World {
     pub(crate) contact_scratch: Vec<(u32, Touching, u32, DVec2, f64)>,
     pub(crate) area_scratch: Boundaries,
     pub(crate) snapshot: Snapshot,
-    /// The tracking step of the migrations under way (`solver.track` in a step, else 0).
-    pub(crate) track: f64,
 }
 
 impl World {
@@ -182,7 +180,7 @@ impl World {
         for _ in 0..8 {
             let before = w.prims.object.clone();
             let mut m = StepMetrics::default();
-            w.surface(false, &mut m);
+            w.surface(false, 0.0, &mut m);
             if w.prims.object == before {
                 break;
             }
@@ -190,7 +188,7 @@ impl World {
         w.init_rest_shares();
         let mut m = StepMetrics::default();
         if w.volume_active() {
-            w.surface(true, &mut m);
+            w.surface(true, 0.0, &mut m);
         }
         w.finish_step(&mut m, Instant::now());
         w.metrics = m;
@@ -261,7 +259,6 @@ impl World {
             contact_scratch: Vec::new(),
             area_scratch: Boundaries::default(),
             snapshot: Snapshot::default(),
-            track: 0.0,
             scene,
         };
         Ok(w)
@@ -296,12 +293,10 @@ impl World {
             m = StepMetrics { step: self.step + 1, ..Default::default() };
             let h = self.dt / n as f64;
             let update = self.volume_active();
-            self.track = self.solver.track;
             for k in 0..n {
-                self.surface(update && k + 1 == n, &mut m);
+                self.surface(update && k + 1 == n, self.solver.track, &mut m);
                 self.integrate(h, &mut m);
             }
-            self.track = 0.0;
             let Some((i, cause)) = self.fault() else {
                 if let Some(e) = event.as_mut() {
                     e.recovered = true;
@@ -335,7 +330,7 @@ impl World {
         let start = Instant::now();
         let mut m = StepMetrics { step: self.step, ..Default::default() };
         self.advance_fades();
-        self.surface(self.volume_active(), &mut m);
+        self.surface(self.volume_active(), 0.0, &mut m);
         self.finish_step(&mut m, start);
         self.metrics = m;
         &self.metrics
@@ -364,21 +359,20 @@ impl World {
     }
 
     /// One surface update: neighbours, seed migration (with the bulge update when asked),
-    /// influence graph.
-    fn surface(&mut self, bulge_update: bool, m: &mut StepMetrics) {
+    /// influence graph. `track` is the migrations' tracking step (`solver.track` in a step, 0
+    /// to converge fully); the bulge update's passes with bulges, whose areas the controller
+    /// measures, always converge fully.
+    fn surface(&mut self, bulge_update: bool, track: f64, m: &mut StepMetrics) {
         if bulge_update {
             self.prims.truncate(self.bodies);
             self.bulge_sites.clear();
             self.neighbours(m);
-            self.migrate(Pass::BulgeFree, false, m);
-            // the passes with bulges measure areas for the controller: they converge fully
-            let track = std::mem::take(&mut self.track);
+            self.migrate(Pass::BulgeFree, false, track, m);
             self.place_bulges(m);
-            self.track = track;
         } else {
             self.neighbours(m);
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
-            self.migrate(pass, false, m);
+            self.migrate(pass, false, track, m);
         }
         self.influence(m);
     }
@@ -502,7 +496,7 @@ impl World {
     }
 
     /// Migrates the seeds of every body primitive, or only of the `affected` ones.
-    fn migrate(&mut self, pass: Pass, only_affected: bool, m: &mut StepMetrics) {
+    fn migrate(&mut self, pass: Pass, only_affected: bool, track: f64, m: &mut StepMetrics) {
         let t = Instant::now();
         let ctx = Ctx {
             prims: &self.prims,
@@ -513,7 +507,7 @@ impl World {
             contact: self.contact,
             tolerance: self.solver.tolerance,
             method: self.solver.root,
-            track: self.track,
+            track,
             fusion: self.fusion_possible,
         };
         let n = self.n_seeds;
@@ -629,7 +623,7 @@ impl World {
         // second pass: the seeds the bulges reach
         self.neighbours(m);
         self.mark_affected();
-        self.migrate(Pass::WithBulges, true, m);
+        self.migrate(Pass::WithBulges, true, 0.0, m);
         if fc <= 0.0 {
             return;
         }
@@ -687,10 +681,10 @@ impl World {
             if !changed {
                 break;
             }
-            self.migrate(Pass::WithBulges, true, m);
+            self.migrate(Pass::WithBulges, true, 0.0, m);
         }
         if !final_best {
-            self.migrate(Pass::WithBulges, true, m);
+            self.migrate(Pass::WithBulges, true, 0.0, m);
         }
     }
 

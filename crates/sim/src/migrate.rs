@@ -44,7 +44,10 @@ pub struct PrimOut {
     /// Primitives of other objects this one fuses with (contact past the pair's threshold).
     pub fuse: Vec<u32>,
     pub contacts: Vec<ContactPiece>,
-    /// `sum (-c) w` over the valid squashed seeds: the contact load (sets the damping bound).
+    /// The contact load (sets the damping bound): the largest eigenvalue of the load tensor
+    /// `sum (-c) w N N^T` over the valid squashed seeds' contact pieces, the most the contact
+    /// damping `k_c lambda (-c) w (v . N) N` can grow per unit of velocity in any direction (at
+    /// most its trace `sum (-c) w`, which it equals when all contacts push along one line).
     pub load: f64,
     pub evals: u32,
     pub max_evals: u32,
@@ -106,6 +109,28 @@ fn is_alone(prims: &Primitives, nbrs: &[u32], i: usize) -> bool {
     true
 }
 
+/// `sum a N N^T` over contact pieces of load `a` and normal `N` (symmetric 2x2).
+#[derive(Default)]
+struct LoadTensor {
+    xx: f64,
+    xy: f64,
+    yy: f64,
+}
+
+impl LoadTensor {
+    fn add(&mut self, n: DVec2, a: f64) {
+        self.xx += a * n.x * n.x;
+        self.xy += a * n.x * n.y;
+        self.yy += a * n.y * n.y;
+    }
+
+    /// The largest eigenvalue.
+    fn largest(&self) -> f64 {
+        let (mean, half) = (0.5 * (self.xx + self.yy), 0.5 * (self.xx - self.yy));
+        mean + (half * half + self.xy * self.xy).sqrt()
+    }
+}
+
 /// Migrates the seeds of body primitive `i` and computes its contact output.
 /// `sectors` is scratch (one per task, reused).
 pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, sectors: &mut Sectors, pass: Pass) {
@@ -127,6 +152,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     let check_obstacles = near_walls || !out.near.is_empty();
     let dtheta = std::f64::consts::TAU / seeds.len() as f64;
     let (kc, lambda) = (ctx.contact.stiffness, ctx.contact.damping);
+    let mut load = LoadTensor::default();
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
     let alone = prims.strength[i] == 1.0 && is_alone(prims, nbrs, i);
@@ -156,7 +182,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 let w = seed.t_eq.max(t) * dtheta;
                 let n = hit.normal;
                 let mag = w * -c * kc * (1.0 - lambda * v.dot(n)).max(0.0);
-                out.load += -c * w;
+                load.add(n, -c * w);
                 out.force += n * mag;
                 out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c });
             }
@@ -202,9 +228,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         // length of its equilibrium position (with the squashed arc, a seed pressed to its
         // centre would stop pushing just when it should push hardest)
         let w = seed.t_eq.max(m.t) * dtheta;
-        out.load += -c * w;
         if let Some(hit) = hit.filter(|_| clamped) {
             let n = hit.normal;
+            load.add(n, -c_obstacle * w);
             let mag = w * -c_obstacle * kc * (1.0 - lambda * v.dot(n)).max(0.0);
             out.force += n * mag;
             out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c_obstacle });
@@ -219,6 +245,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 let cb = b.field - ISO;
                 let mag = w * cb * kc * (1.0 - lambda * (v - b.velocity).dot(n)).max(0.0);
                 let force = n * mag;
+                load.add(n, w * cb);
                 out.force += force;
                 for n in b.members {
                     let d = p - n.pos;
@@ -238,8 +265,33 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             });
         }
     }
+    out.load = load.largest();
     out.edges.sort_unstable();
     out.edges.dedup();
     out.fuse.sort_unstable();
     out.fuse.dedup();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_load_is_the_load_tensors_largest_eigenvalue() {
+        // pressed from above and below: all the load acts along one line
+        let mut t = LoadTensor::default();
+        t.add(DVec2::Y, 2.0);
+        t.add(-DVec2::Y, 3.0);
+        assert!((t.largest() - 5.0).abs() < 1e-12);
+        // pressed equally from four sides: half the trace in every direction
+        let mut t = LoadTensor::default();
+        for n in [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y] {
+            t.add(n, 1.0);
+        }
+        assert!((t.largest() - 2.0).abs() < 1e-12);
+        // one piece along a diagonal: its load, whatever the direction
+        let mut t = LoadTensor::default();
+        t.add(DVec2::new(0.6, 0.8), 1.5);
+        assert!((t.largest() - 1.5).abs() < 1e-12);
+    }
 }

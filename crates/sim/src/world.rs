@@ -31,7 +31,11 @@
 //!   with several of them, and the contact core (see `core`) its `k / m` where it is engaged;
 //! - `n_damp`: the least `n` with `(h_n omega_max)^2 + 2 h_n gamma_max <= DAMPED_BUDGET` (3),
 //!   `h_n = h / n`, `gamma_max = max_i (k_c lambda L_i + 6 c_coh) / m_i`, `L_i` the contact load
-//!   `sum (-c) w` of the last substep: symplectic Euler with explicit damping,
+//!   of the last substep: the largest eigenvalue of `sum (-c) w N N^T` over its contact pieces
+//!   (the contact damping's largest rate per unit mass and `k_c lambda`; the trace `sum (-c) w`
+//!   that session 3 used is up to twice that, for a primitive pressed from all sides, as in the
+//!   inside of a pile: the landing `rain-1000` pile took 18.5 substeps, now 14.5, median of frames
+//!   120-180). Symplectic Euler with explicit damping,
 //!   `v' = v - h (omega^2 x + gamma v)`, `x' = x + h v'`, has the step matrix of trace
 //!   `2 - (h omega)^2 - h gamma` and determinant `1 - h gamma`, stable (Jury) for
 //!   `(h omega)^2 + 2 h gamma <= 4`; the bound keeps 3/4 of that (session 2 kept `h gamma <= 1`

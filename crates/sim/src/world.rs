@@ -620,7 +620,12 @@ impl World {
                 self.bulge_slots[p] += 1;
                 self.bulge_sites.push((site, sp));
             }
-            per_object.push(ObjectBulges { object: obj, index, first, end: self.prims.len(), loss, area0, rest });
+            // the area the bulges restore: the rest area, or for an object of several primitives
+            // at most the squash they can see (bulge-free area plus the sites' fan loss). An
+            // object fused in flight lost area to blending, not to a squash, and no site
+            // restores that: chasing it saturated the gain and the strengths (MAX_STRENGTH)
+            let goal = if bodies.len() > 1 { rest.min(area0 + loss) } else { rest };
+            per_object.push(ObjectBulges { object: obj, index, first, end: self.prims.len(), loss, area0, goal });
             k = e;
         }
         m.phase_ms.volume += ms(t);
@@ -642,13 +647,13 @@ impl World {
             let t = Instant::now();
             let mut changed = false;
             for (idx, ob) in per_object.iter().enumerate() {
-                let ObjectBulges { object: obj, first, end, loss, area0, rest, .. } = *ob;
+                let ObjectBulges { object: obj, first, end, loss, area0, goal, .. } = *ob;
                 if loss <= 0.0 {
                     continue;
                 }
                 let bodies: &[u32] = ob.index.map_or(&[], |x| &self.objects[x].bodies);
                 let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, bodies);
-                let target = area0 + fc * (rest - area0);
+                let target = area0 + fc * (goal - area0);
                 let c = self.controllers.get_mut(obj).expect("inserted above");
                 let g = c.gain;
                 if (area - target).abs() < best[idx].0 {
@@ -673,7 +678,7 @@ impl World {
                     }
                     continue;
                 }
-                if (area - target).abs() <= v.tolerance * rest && next.is_none() {
+                if (area - target).abs() <= v.tolerance * goal && next.is_none() {
                     continue;
                 }
                 let g1 = next.unwrap_or_else(|| c.next_gain(area, target, loss));
@@ -949,7 +954,8 @@ struct ObjectBulges {
     end: usize,
     loss: f64,
     area0: f64,
-    rest: f64,
+    /// The area the controller steers the object's toward (its rest area, or less; see there).
+    goal: f64,
 }
 
 /// The bulge update's per-object buffers, kept between steps.

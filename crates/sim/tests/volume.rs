@@ -174,3 +174,32 @@ fn the_three_area_measures_agree_with_each_other_and_with_a_lone_circle() {
     let reference = reference_area(&f, f.objects[0].id);
     assert!((reference / cut_disc_area(40.0, 25.0) - 1.0).abs() < 1e-4, "{reference}");
 }
+
+/// Three water blobs that fuse in flight lose area to blending, which no squash shows: on the
+/// floor the controller restores the squash its sites see and no more, so its bulges stay weak
+/// instead of saturating at `MAX_STRENGTH` while chasing the blending loss.
+#[test]
+fn a_fused_object_does_not_chase_the_area_it_lost_to_blending() {
+    let prims = vec![blob(280.0, 300.0, 60.0, 0.0, "water"), blob(350.0, 300.0, 0.0, 0.0, "water"), blob(420.0, 300.0, -60.0, 0.0, "water")];
+    let mut s = boxed(free_scene(vec![material("water", Blend::Always)], prims));
+    s.volume.mode = VolumeMode::Controlled;
+    let mut w = world(&s);
+    let (mut strongest, mut bulges) = (0.0f64, 0);
+    for step in 0..600 {
+        w.step();
+        let f = w.frame();
+        if step >= 300 {
+            for b in f.bodies..f.primitives.len() {
+                strongest = strongest.max(f.primitives.strength[b]);
+                bulges += 1;
+            }
+        }
+    }
+    let f = w.frame();
+    assert_eq!(f.objects.len(), 1, "the three fused");
+    let o = &f.objects[0];
+    assert!(o.area < 0.97 * o.rest_area, "blending lost area: {} of {}", o.area, o.rest_area);
+    assert!(bulges > 100, "resting on the floor, it is squashed and has bulges ({bulges})");
+    // chasing the rest area, the strongest reached 0.14 here (session 3's controller)
+    assert!(strongest < 0.05, "its bulges stay weak: strongest {strongest}");
+}

@@ -364,15 +364,18 @@ impl World {
 
     /// One surface update: neighbours, seed migration (with the bulge update when asked),
     /// influence graph. `track` is the migrations' tracking step (`solver.track` in a step, 0
-    /// to converge fully); the bulge update's passes with bulges, whose areas the controller
-    /// measures, always converge fully.
+    /// to converge fully); in the bulge update the second pass (bulges just placed) tracks
+    /// too, and the correction passes, whose areas steer the gains, converge fully. (Tracking
+    /// the second pass saves a quarter of `funnel-36-high`'s evaluations in `controlled` mode
+    /// with the same distribution of area errors; tracking the corrections as well saved 4%
+    /// more and doubled the worst single-step area error, 1.7% to 3.3%.)
     fn surface(&mut self, bulge_update: bool, track: f64, m: &mut StepMetrics) {
         if bulge_update {
             self.prims.truncate(self.bodies);
             self.bulge_sites.clear();
             self.neighbours(m);
             self.migrate(Pass::BulgeFree, false, track, m);
-            self.place_bulges(m);
+            self.place_bulges(track, m);
         } else {
             self.neighbours(m);
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
@@ -550,17 +553,17 @@ impl World {
 
     /// The bulge update after the bulge-free first pass: sites, bulges, second pass, and in
     /// `controlled` mode the gain correction pass.
-    fn place_bulges(&mut self, m: &mut StepMetrics) {
+    fn place_bulges(&mut self, track: f64, m: &mut StepMetrics) {
         if self.fade_paper <= 0.0 && self.fade_controlled <= 0.0 {
             return;
         }
         // the per-object buffers are the world's, lent out for the update and given back
         let mut s = std::mem::take(&mut self.bulge_scratch);
-        self.bulge_update(m, &mut s);
+        self.bulge_update(track, m, &mut s);
         self.bulge_scratch = s;
     }
 
-    fn bulge_update(&mut self, m: &mut StepMetrics, scratch: &mut BulgeScratch) {
+    fn bulge_update(&mut self, track: f64, m: &mut StepMetrics, scratch: &mut BulgeScratch) {
         let BulgeScratch { objects: per_object, last, best } = scratch;
         per_object.clear();
         let t = Instant::now();
@@ -632,7 +635,7 @@ impl World {
         // second pass: the seeds the bulges reach
         self.neighbours(m);
         self.mark_affected();
-        self.migrate(Pass::WithBulges, true, 0.0, m);
+        self.migrate(Pass::WithBulges, true, track, m);
         if fc <= 0.0 {
             return;
         }

@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use isoblob_sim::material::Blend;
+use isoblob_sim::scene::VolumeMode;
 use isoblob_sim::{World, WorldOptions};
 
 #[test]
@@ -99,8 +100,13 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
         assert!(w.frame().metrics.bulges > 0 || w.frame().contacts.len() > 0, "the rain landed");
         w.state_hash()
     };
-    assert_eq!(run(1), run(2));
+    let hash = run(1);
+    assert_eq!(hash, run(2));
+    // pinned too: the rain is where the substep bounds and the controller's fused objects show
+    assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
+
+const RAIN_250_PINNED: u64 = 0x41c47f1d990d812d;
 
 /// One pinned hash per scene after 120 steps: a change of the numerics, however small, shows
 /// up here (re-pin deliberately, saying why, when the model changes).
@@ -120,6 +126,32 @@ fn each_scene_ends_on_its_pinned_hash() {
     assert!(wrong.is_empty(), "hashes changed:\n{}", wrong.join("\n"));
     assert_eq!(pinned.len(), isoblob_sim::embedded::SCENES.len());
 }
+
+/// The same for volume preservation, which no embedded scene starts with: bulges, the
+/// controller, and (clay) objects of several primitives.
+#[test]
+fn volume_preservation_ends_on_its_pinned_hashes() {
+    let mut wrong = Vec::new();
+    for &(name, mode, hash) in PINNED_VOLUME {
+        let mut s = isoblob_sim::embedded::resolve(name).unwrap();
+        s.volume.mode = mode;
+        let mut w = world(&s);
+        for _ in 0..120 {
+            w.step();
+        }
+        assert!(w.frame().metrics.bulges > 0, "{name} {mode:?} made bulges");
+        if w.state_hash() != hash {
+            wrong.push(format!("(\"{name}\", VolumeMode::{mode:?}, 0x{:016x}),", w.state_hash()));
+        }
+    }
+    assert!(wrong.is_empty(), "hashes changed:\n{}", wrong.join("\n"));
+}
+
+const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
+    ("funnel-36-high", VolumeMode::Controlled, 0x32c1ca47f72aebf4),
+    ("funnel-36-high", VolumeMode::Paper, 0x40ebbb61afe79fe2),
+    ("clay", VolumeMode::Controlled, 0x757a2fc5e3a796b7),
+];
 
 const PINNED: &[(&str, u64)] = &[
     ("drop-blob", 0xf092a50f5a196d83),

@@ -94,6 +94,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
 
 /// A grouped bar chart: one group of bars per category, one bar per series; an optional dashed
 /// horizontal reference line `(value, label)`.
+#[allow(clippy::too_many_arguments)] // a chart: its file, size, labels, data and reference line
 pub fn write_bars(path: &Path, width: u32, height: u32, title: &str, y_label: &str, categories: &[String], groups: &[(String, Vec<f64>)], reference: Option<(f64, &str)>) -> Result<()> {
     register();
     let mut buf = vec![255u8; (width * height * 3) as usize];

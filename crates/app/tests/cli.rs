@@ -281,7 +281,7 @@ fn json_summary() {
     assert!(p99.is_finite() && p99 >= median, "step_ms_p99 {p99} vs median {median}");
     let evals = s["field_evals_per_seed_mean"].as_f64().unwrap();
     // drop-blob's blob is alone (only the floor touches it): its seeds need no root finding
-    assert!(evals.is_finite() && evals >= 0.0 && evals < 1.0, "field_evals_per_seed_mean {evals}");
+    assert!((0.0..1.0).contains(&evals), "field_evals_per_seed_mean {evals}");
     if let Some(max) = s["field_evals_per_seed_max"].as_u64() {
         assert!(evals <= max as f64, "mean {evals} above max {max}");
     }

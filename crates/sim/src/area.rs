@@ -134,6 +134,7 @@ pub fn reference_area(frame: &Frame, object: u32) -> f64 {
     area
 }
 
+#[allow(clippy::too_many_arguments)] // the recursion carries its interval, its three samples, the tolerance and the depth
 fn adaptive_simpson(f: &impl Fn(f64) -> f64, a: f64, b: f64, fa: f64, fm: f64, fb: f64, eps: f64, depth: u32) -> f64 {
     let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
     let m = 0.5 * (a + b);

@@ -210,8 +210,8 @@ mod tests {
     #[test]
     fn a_squashed_run_gets_a_site_at_each_end_with_half_its_loss() {
         let mut seeds: Vec<Seed> = (0..60).map(|_| seed(40.0, 40.0, false)).collect();
-        for k in 40..50 {
-            seeds[k] = seed(30.0, 40.0, true);
+        for s in &mut seeds[40..50] {
+            *s = seed(30.0, 40.0, true);
         }
         let (mut out, mut scratch) = (Vec::new(), Vec::new());
         find_sites(3, &seeds, 40.0, &mut out, &mut scratch);

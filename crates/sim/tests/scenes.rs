@@ -97,7 +97,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
         for _ in 0..500 {
             w.step();
         }
-        assert!(w.frame().metrics.bulges > 0 || w.frame().contacts.len() > 0, "the rain landed");
+        assert!(w.frame().metrics.bulges > 0 || !w.frame().contacts.is_empty(), "the rain landed");
         w.state_hash()
     };
     let hash = run(1);

@@ -70,7 +70,8 @@ fn a_save_that_dies_midway_leaves_the_previous_file_intact() {
 fn bad_state_files_are_refused_naming_the_field() {
     let w = World::new(&scene("funnel-4-high", VolumeMode::Controlled), WorldOptions::default()).unwrap();
     let good = w.save_state();
-    let cases: Vec<(&str, Box<dyn Fn(&mut SavedState)>)> = vec![
+    type Mutation = Box<dyn Fn(&mut SavedState)>;
+    let cases: Vec<(&str, Mutation)> = vec![
         ("format", Box::new(|s| s.format = "something".into())),
         ("primitives[1].x", Box::new(|s| s.primitives[1].x = f64::NAN)),
         ("primitives[0].material", Box::new(|s| s.primitives[0].material = "lava".into())),

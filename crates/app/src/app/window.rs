@@ -98,11 +98,7 @@ impl ApplicationHandler for App {
         // egui-winit asks to repaint for every RedrawRequested, which this loop sends itself
         r.ui_dirty |= response.repaint && !matches!(event, WindowEvent::RedrawRequested);
         match event {
-            WindowEvent::CloseRequested => {
-                if self.state.request_quit() {
-                    event_loop.exit();
-                }
-            }
+            WindowEvent::CloseRequested if self.state.request_quit() => event_loop.exit(),
             WindowEvent::Destroyed => event_loop.exit(),
             WindowEvent::Resized(size) => r.gpu.resize(size.width, size.height),
             WindowEvent::RedrawRequested => r.frame(&mut self.state),

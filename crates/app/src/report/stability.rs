@@ -150,6 +150,8 @@ fn stiffness(b: &Budget, out: &Out) -> Result<(String, Option<f64>, bool)> {
             }
             let substeps = subs as f64 / n.max(1) as f64;
             rows.push(vec![num(kc), num(wh), num(wh_bound), if plain { "plain".into() } else { "shipped".into() }, stable.to_string(), num(growth), num(substeps)]);
+            // min then max, not clamp: a NaN growth (a blow-up) plots at the top, not as NaN
+            #[allow(clippy::manual_clamp)]
             let pt = (wh.max(1e-3).log10(), growth.min(1e30).max(1e-3).log10());
             if plain {
                 plain_pts.push(pt);

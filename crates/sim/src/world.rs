@@ -12,8 +12,9 @@
 //! Volume preservation (see `volume`): the last substep of each step is a bulge update. Its
 //! first pass migrates every seed without bulges (remembering equilibrium distances and finding
 //! the sites), bulges are placed, the seeds they reach are migrated again, and in `controlled`
-//! mode one more pass corrects each object's gain when its area is off by more than
-//! `volume.tolerance`. Other substeps migrate once, with the bulges of the last update (they
+//! mode one more pass corrects each object's gain when its area is off its goal (the rest area;
+//! for an object of several primitives at most its bulge-free area plus the squash its sites
+//! see) by more than `volume.tolerance`. Other substeps migrate once, with the bulges of the last update (they
 //! ride with their parents).
 //!
 //! Rest area: each body primitive carries a share of area, like its mass: a lone primitive's is
@@ -626,7 +627,8 @@ impl World {
             // the area the bulges restore: the rest area, or for an object of several primitives
             // at most the squash they can see (bulge-free area plus the sites' fan loss). An
             // object fused in flight lost area to blending, not to a squash, and no site
-            // restores that: chasing it saturated the gain and the strengths (MAX_STRENGTH)
+            // restores that: chasing it drove gains to MAX_GAIN and strengths toward
+            // MAX_STRENGTH in the rain's piles
             let goal = if bodies.len() > 1 { rest.min(area0 + loss) } else { rest };
             per_object.push(ObjectBulges { object: obj, index, first, end: self.prims.len(), loss, area0, goal });
             k = e;
@@ -957,7 +959,8 @@ struct ObjectBulges {
     end: usize,
     loss: f64,
     area0: f64,
-    /// The area the controller steers the object's toward (its rest area, or less; see there).
+    /// The area the controller steers the object's area toward (its rest area, or less; see
+    /// `bulge_update`).
     goal: f64,
 }
 

@@ -177,7 +177,8 @@ fn the_three_area_measures_agree_with_each_other_and_with_a_lone_circle() {
 
 /// Three water blobs that fuse in flight lose area to blending, which no squash shows: on the
 /// floor the controller restores the squash its sites see and no more, so its bulges stay weak
-/// instead of saturating at `MAX_STRENGTH` while chasing the blending loss.
+/// instead of growing while they chase the blending loss (in the rain's piles that chase drove
+/// gains to `MAX_GAIN`).
 #[test]
 fn a_fused_object_does_not_chase_the_area_it_lost_to_blending() {
     let prims = vec![blob(280.0, 300.0, 60.0, 0.0, "water"), blob(350.0, 300.0, 0.0, 0.0, "water"), blob(420.0, 300.0, -60.0, 0.0, "water")];

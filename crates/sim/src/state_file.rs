@@ -199,8 +199,7 @@ impl World {
             if !(p.radius > 0.0 && p.radius.is_finite() && p.strength >= 0.0) {
                 return Err(bad(f("radius"), format!("{} must be positive and the strength non-negative", p.radius)));
             }
-            // NaN must fail too, hence not `p.mass <= 0.0`
-            if k < bodies && p.mass.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            if k < bodies && (p.mass.is_nan() || p.mass <= 0.0) {
                 return Err(bad(f("mass"), format!("{} must be positive", p.mass)));
             }
             let material = materials.iter().position(|m| m.name == p.material).ok_or_else(|| bad(f("material"), format!("unknown material '{}'", p.material)))? as u16;

@@ -14,8 +14,8 @@
 //! the sites), bulges are placed, the seeds they reach are migrated again, and in `controlled`
 //! mode one more pass corrects each object's gain when its area is off its goal (the rest area;
 //! for an object of several primitives at most its bulge-free area plus the squash its sites
-//! see) by more than `volume.tolerance`. Other substeps migrate once, with the bulges of the last update (they
-//! ride with their parents).
+//! see) by more than `volume.tolerance`. Other substeps migrate once, with the bulges of the
+//! last update (they ride with their parents).
 //!
 //! Rest area: each body primitive carries a share of area, like its mass: a lone primitive's is
 //! its disc's area, the primitives of an object blended at load share its measured area by

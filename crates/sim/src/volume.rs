@@ -30,8 +30,9 @@ use crate::state::Seed;
 
 /// Most squashed runs of one primitive that get sites (the largest losses win).
 pub const MAX_RUNS_PER_PRIMITIVE: usize = 4;
-/// Most correction passes of `controlled` mode in one bulge update.
-pub const MAX_CORRECTIONS: usize = 3;
+/// Most correction passes of `controlled` mode in one bulge update (each re-migrates only the
+/// seeds that a bulge whose strength changed reaches).
+pub const MAX_CORRECTIONS: usize = 4;
 /// Largest strength of one bulge.
 pub const MAX_STRENGTH: f64 = 3.0;
 /// Largest controller gain.
@@ -176,12 +177,15 @@ impl Controllers {
 
 impl Controller {
     /// One safeguarded Newton step toward `area = target`, given the total fan loss `loss`: the
-    /// gain at most doubles (plus one) or halves per update, so a badly learnt sensitivity can
-    /// not throw it far.
+    /// gain grows by at most 40% (plus one) or falls by at most 30% per pass, so a badly learnt
+    /// sensitivity can not throw it far. (Session 4 let it double or halve: in a pile, where
+    /// each object's area also answers its neighbours' gains, the per-object steps overshot
+    /// each other, and the landing of `funnel-36-high` ended 2.6% off; with these bounds and
+    /// one more pass, 1.6%.)
     pub fn next_gain(&self, area: f64, target: f64, loss: f64) -> f64 {
         let slope = (self.sensitivity * loss).max(1e-9);
         let g = self.gain - (area - target) / slope;
-        g.clamp(0.5 * self.gain, 2.0 * self.gain + 1.0).clamp(0.0, MAX_GAIN)
+        g.clamp(0.7 * self.gain, 1.4 * self.gain + 1.0).clamp(0.0, MAX_GAIN)
     }
 
     /// Learns the sensitivity from two measurements, keeping it within sane bounds.

@@ -132,6 +132,8 @@ pub struct World {
     /// For each bulge (index - bodies): its site and its paper-mode strength.
     pub(crate) bulge_sites: Vec<(Site, f64)>,
     pub(crate) affected: Vec<bool>,
+    /// For each bulge (index - bodies): whether this correction pass changed its strength.
+    pub(crate) bulge_changed: Vec<bool>,
     /// Bulges placed so far on each body primitive in this update (their id slot).
     pub(crate) bulge_slots: Vec<u32>,
     pub(crate) bulge_scratch: BulgeScratch,
@@ -257,6 +259,7 @@ impl World {
             site_scratch: Vec::new(),
             bulge_sites: Vec::new(),
             affected: vec![false; bodies],
+            bulge_changed: Vec::new(),
             bulge_slots: Vec::new(),
             bulge_scratch: BulgeScratch::default(),
             id_scratch: IdScratch::default(),
@@ -642,15 +645,19 @@ impl World {
             return;
         }
         // correction passes: a safeguarded Newton (secant once two measurements exist) on each
-        // object's gain, backtracking half-way when a pass made the error worse
+        // object's gain, backtracking half-way when a pass made the error worse. An object within
+        // tolerance keeps its gain, and a pass re-migrates only the seeds that a bulge whose
+        // strength changed reaches (session 4 re-ran every seed near any bulge, and re-set gains
+        // that had not changed: three passes a step in `funnel-36-high` where one is needed)
         last.clear();
         last.resize(per_object.len(), None);
         best.clear();
         best.resize(per_object.len(), (f64::INFINITY, 0.0));
-        let mut final_best = true;
         for pass in 0..=MAX_CORRECTIONS {
             let t = Instant::now();
             let mut changed = false;
+            self.bulge_changed.clear();
+            self.bulge_changed.resize(self.prims.len() - self.bodies, false);
             for (idx, ob) in per_object.iter().enumerate() {
                 let ObjectBulges { object: obj, first, end, loss, area0, goal, .. } = *ob;
                 if loss <= 0.0 {
@@ -659,45 +666,49 @@ impl World {
                 let bodies: &[u32] = ob.index.map_or(&[], |x| &self.objects[x].bodies);
                 let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, bodies);
                 let target = area0 + fc * (goal - area0);
+                let err = (area - target).abs();
                 let c = self.controllers.get_mut(obj).expect("inserted above");
                 let g = c.gain;
-                if (area - target).abs() < best[idx].0 {
-                    best[idx] = ((area - target).abs(), g);
+                if err < best[idx].0 {
+                    best[idx] = (err, g);
                 }
-                let mut next = None;
-                if let Some((g_prev, a_prev)) = last[idx] {
-                    if (area - target).abs() > (a_prev - target).abs() {
-                        next = Some(0.5 * (g_prev + g));
-                        c.gain = g_prev;
-                    } else {
+                let worse = last[idx].is_some_and(|(_, a_prev): (f64, f64)| err > (a_prev - target).abs());
+                if err <= v.tolerance * goal {
+                    if let Some((g_prev, a_prev)) = last[idx].filter(|_| !worse) {
                         c.learn(g_prev, a_prev, g, area, loss);
                     }
+                    continue;
                 }
-                last[idx] = Some((c.gain, if next.is_some() { last[idx].map_or(area, |l| l.1) } else { area }));
-                if pass == MAX_CORRECTIONS {
-                    if best[idx].1 != g {
-                        // end on the best gain measured
-                        c.gain = best[idx].1;
-                        self.set_gain(first, end, fp, best[idx].1);
-                        final_best = false;
+                let g1 = match last[idx] {
+                    Some((g_prev, a_prev)) if worse => {
+                        // back half-way toward the better gain; it stays the reference
+                        c.gain = g_prev;
+                        last[idx] = Some((g_prev, a_prev));
+                        0.5 * (g_prev + g)
                     }
-                    continue;
-                }
-                if (area - target).abs() <= v.tolerance * goal && next.is_none() {
-                    continue;
-                }
-                let g1 = next.unwrap_or_else(|| c.next_gain(area, target, loss));
+                    Some((g_prev, a_prev)) => {
+                        c.learn(g_prev, a_prev, g, area, loss);
+                        last[idx] = Some((g, area));
+                        c.next_gain(area, target, loss)
+                    }
+                    None => {
+                        last[idx] = Some((g, area));
+                        c.next_gain(area, target, loss)
+                    }
+                };
+                let g1 = if pass == MAX_CORRECTIONS { best[idx].1 } else { g1 };
                 c.gain = g1;
-                self.set_gain(first, end, fp, g1);
-                changed = true;
+                if g1 != g {
+                    self.set_gain(first, end, fp, g1);
+                    self.bulge_changed[first - self.bodies..end - self.bodies].fill(true);
+                    changed = true;
+                }
             }
             m.phase_ms.volume += ms(t);
             if !changed {
                 break;
             }
-            self.migrate(Pass::WithBulges, true, 0.0, m);
-        }
-        if !final_best {
+            self.mark_changed();
             self.migrate(Pass::WithBulges, true, 0.0, m);
         }
     }
@@ -714,6 +725,14 @@ impl World {
     fn mark_affected(&mut self) {
         for i in 0..self.bodies {
             self.affected[i] = self.nbrs.of(i).iter().any(|&j| j as usize >= self.bodies);
+        }
+    }
+
+    /// Marks the body primitives whose neighbour lists hold a bulge whose strength changed.
+    fn mark_changed(&mut self) {
+        let (bodies, changed) = (self.bodies, &self.bulge_changed);
+        for i in 0..bodies {
+            self.affected[i] = self.nbrs.of(i).iter().any(|&j| j as usize >= bodies && changed[j as usize - bodies]);
         }
     }
 

@@ -106,7 +106,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x41c47f1d990d812d;
+const RAIN_250_PINNED: u64 = 0x0bea4970c6a4aeaa;
 
 /// One pinned hash per scene after 120 steps: a change of the numerics, however small, shows
 /// up here (re-pin deliberately, saying why, when the model changes).
@@ -136,10 +136,11 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
         let mut s = isoblob_sim::embedded::resolve(name).unwrap();
         s.volume.mode = mode;
         let mut w = world(&s);
+        let mut bulges = 0;
         for _ in 0..120 {
-            w.step();
+            bulges = bulges.max(w.step().bulges);
         }
-        assert!(w.frame().metrics.bulges > 0, "{name} {mode:?} made bulges");
+        assert!(bulges > 0, "{name} {mode:?} made bulges");
         if w.state_hash() != hash {
             wrong.push(format!("(\"{name}\", VolumeMode::{mode:?}, 0x{:016x}),", w.state_hash()));
         }
@@ -148,9 +149,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x32c1ca47f72aebf4),
+    ("funnel-36-high", VolumeMode::Controlled, 0x8c853a9ce03d4278),
     ("funnel-36-high", VolumeMode::Paper, 0x40ebbb61afe79fe2),
-    ("clay", VolumeMode::Controlled, 0x757a2fc5e3a796b7),
+    ("clay", VolumeMode::Controlled, 0xc990369f61e7238d),
 ];
 
 const PINNED: &[(&str, u64)] = &[

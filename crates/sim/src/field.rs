@@ -26,6 +26,9 @@ pub struct SeedSample {
     pub dominant_j: u32,
     /// `sum_B c_B(P) <= 0`.
     pub contraction: f64,
+    /// Whether another body primitive of the object, or a bulge of one, reaches `P` (with no
+    /// contraction either, `G_i(P)` is then the primitive's own field and bulges alone).
+    pub foreign: bool,
 }
 
 /// Evaluates `G_i` at `p` and its derivative along the axis `u`: `(G - Iso, dG/dt, sample)`,
@@ -65,6 +68,7 @@ pub fn seed_sample(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) 
             kind => {
                 own_sum += f;
                 own_d += fd;
+                s.foreign |= matches!(kind, Kind::SameBody | Kind::SameBulge);
                 if kind == Kind::Own {
                     s.own = f;
                 } else if kind == Kind::SameBody && f > s.dominant {
@@ -81,6 +85,36 @@ pub fn seed_sample(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) 
     s.g = own_sum + c_sum;
     s.contraction = c_sum;
     (s.g - ISO, own_d + c_d, s)
+}
+
+/// Whether `G_i(P)` is the primitive's own field and bulges alone, over gathered neighbours as
+/// in `seed_sample`: no other body primitive of the object nor a bulge of one reaches `P`, and
+/// no other object's blended field exceeds `Iso` there. (`seed_sample` would then sum the
+/// same terms as where nothing else is near; this costs the other objects' terms only.)
+#[inline]
+pub fn own_terms_only(near: &[Near], p: DVec2) -> bool {
+    let mut acc = 0.0;
+    for n in near {
+        if n.new_group {
+            acc = 0.0;
+        }
+        let d2 = (p - n.pos).length_squared();
+        if d2 >= n.r2 {
+            continue;
+        }
+        match n.kind {
+            Kind::Own | Kind::OwnBulge => {}
+            Kind::SameBody | Kind::SameBulge => return false,
+            Kind::Other => {
+                // the kernel is never negative: once over Iso, the group's sum stays over
+                acc += crate::kernel::wyvill(d2 * n.inv_r2) * n.strength;
+                if acc > ISO {
+                    return false;
+                }
+            }
+        }
+    }
+    true
 }
 
 /// One object that contracts a seed at `P`: its blended field there, the field's gradient, its

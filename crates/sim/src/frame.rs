@@ -65,8 +65,10 @@ pub struct StepMetrics {
     pub phase_ms: PhaseTimes,
     /// Field evaluations by the root finder over the whole step.
     pub field_evals: u64,
-    /// Seed migrations over the whole step (seeds x substeps).
+    /// Seed migrations over the whole step (seeds x substeps, less the kept ones).
     pub seed_migrations: u64,
+    /// Seeds that kept a rigid root in a substep instead of migrating (see `migrate`).
+    pub seeds_kept: u64,
     pub evals_per_seed_mean: f64,
     pub evals_per_seed_max: u32,
     pub objects: usize,

@@ -5,7 +5,7 @@
 
 use glam::DVec2;
 
-use crate::field::{for_each_contracting, seed_sample};
+use crate::field::{for_each_contracting, own_terms_only, seed_sample};
 use crate::sector::Sectors;
 use crate::kernel::ISO;
 use crate::material::BlendTable;
@@ -51,6 +51,8 @@ pub struct PrimOut {
     pub load: f64,
     pub evals: u32,
     pub max_evals: u32,
+    /// Seeds that kept their rigid root.
+    pub kept: u32,
     near: Vec<u16>,
 }
 
@@ -68,6 +70,10 @@ pub struct Ctx<'a> {
     pub track: f64,
     /// Whether any pair of materials may fuse (else fusion checks are skipped).
     pub fusion: bool,
+    /// Whether a seed whose last root was one of its own primitive's terms alone
+    /// (`flags::RIGID`) and still is may keep it: true in a substep, false in the passes of a
+    /// bulge update (the bulges change there).
+    pub reuse: bool,
 }
 
 /// Which pass a migration is: the bulge-free first pass starts from and writes `t0` (and
@@ -143,6 +149,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     out.load = 0.0;
     out.evals = 0;
     out.max_evals = 0;
+    out.kept = 0;
     let x = prims.pos[i];
     let v = prims.vel[i];
     let r = prims.radius[i];
@@ -167,7 +174,10 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let Some(hit) = hit else {
                 let t = 0.5 * r;
                 let t_eq = if pass == Pass::BulgeFree { t } else { seed.t_eq };
-                *seed = Seed { t, t0: if pass == Pass::BulgeFree { t } else { seed.t0 }, t_eq, c: 0.0, flags: flags::VALID, evals: 0, dominated_by: NONE };
+                // the root of its own field alone, and so of its own terms (it has no bulges); `t0`
+                // is one only where this pass wrote it
+                let rigid0 = if pass == Pass::BulgeFree { flags::RIGID0 } else { seed.flags & flags::RIGID0 };
+                *seed = Seed { t, t0: if pass == Pass::BulgeFree { t } else { seed.t0 }, t_eq, c: 0.0, flags: flags::VALID | flags::RIGID | rigid0, evals: 0, dominated_by: NONE };
                 continue;
             };
             let t = hit.t;
@@ -192,6 +202,23 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
         let t_hi = hit.map_or(r, |h| h.t);
         let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
+        // A root of the primitive's own field and bulges alone, which ride with its centre, is
+        // where it was while nothing else reaches it: the seed keeps it (valid, unsquashed, no
+        // edge, no reaction) for the cost of the other objects' terms, where its migration would
+        // evaluate every term to re-converge it within the tracking tolerance.
+        // In the bulge-free pass the own terms are the primitive's field alone: a seed there keeps
+        // its last bulge-free root `t0`, which is then also its root with bulges, unless the
+        // second pass migrates it again because a bulge reaches its primitive.
+        let rigid = if pass == Pass::BulgeFree { flags::RIGID0 } else { flags::RIGID };
+        if ctx.reuse && hit.is_none() && seed.flags & rigid != 0 && own_terms_only(sectors.list(k, start), x + u * start) {
+            if pass == Pass::BulgeFree {
+                *seed = Seed { t: start, t_eq: start, c: 0.0, flags: flags::VALID | flags::KEPT_ROOTS, evals: 0, dominated_by: NONE, ..*seed };
+            } else {
+                seed.evals = 0;
+            }
+            out.kept += 1;
+            continue;
+        }
         let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, ctx.track * r, |t| seed_sample(sectors.list(k, t), x + u * t, u));
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
@@ -214,8 +241,14 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             Ending::AtHigh if clamped => f |= flags::CLAMPED,
             Ending::AtHigh => f |= flags::AT_MAX,
             Ending::AtZero => f |= flags::COLLAPSED,
+            Ending::Root if hit.is_none() && c == 0.0 && !s.foreign => f |= flags::RIGID,
             Ending::Root => {}
         }
+        f |= match pass {
+            Pass::BulgeFree if f & flags::RIGID != 0 => flags::RIGID0,
+            Pass::BulgeFree => 0,
+            Pass::WithBulges => seed.flags & flags::RIGID0,
+        };
         let (t0, t_eq) = match pass {
             Pass::BulgeFree => (m.t, if c < 0.0 { seed.t_eq } else { m.t }),
             Pass::WithBulges => (seed.t0, seed.t_eq),

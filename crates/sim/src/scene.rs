@@ -115,11 +115,15 @@ pub struct SolverParams {
     /// influence is taken without evaluating its end (see `root::migrate_with`); 0 turns
     /// it off. `World::relax` always converges to `tolerance`.
     pub track: f64,
+    /// In a substep, a seed whose last root was one of its own primitive's field and bulges
+    /// alone, and that nothing else reaches, keeps it instead of migrating (see `migrate`);
+    /// false migrates every seed every substep.
+    pub keep_rigid_roots: bool,
 }
 
 impl Default for SolverParams {
     fn default() -> Self {
-        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005 }
+        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true }
     }
 }
 

@@ -41,7 +41,11 @@ pub enum Kind {
     Own,
     /// Another body primitive of the same object (it may invalidate the seed, eq. [3]).
     SameBody,
-    /// A bulge of the same object (it adds to the field but never invalidates).
+    /// A bulge of the primitive itself (it rides with it: its field in the primitive's frame
+    /// changes only at a bulge update).
+    OwnBulge,
+    /// A bulge of another body primitive of the same object (it adds to the field but never
+    /// invalidates, nor does an own bulge).
     SameBulge,
     /// A primitive of another object (its object's field may contract the seed, eq. [5]).
     Other,
@@ -179,6 +183,8 @@ pub fn gather(prims: &Primitives, nbrs: &[u32], i: usize, out: &mut Vec<Near>) {
             Kind::Other
         } else if prims.bulge_of[j] == NONE {
             Kind::SameBody
+        } else if prims.bulge_of[j] as usize == i {
+            Kind::OwnBulge
         } else {
             Kind::SameBulge
         };

@@ -122,6 +122,14 @@ pub mod flags {
     pub const COLLAPSED: u8 = 8;
     /// Still inside at the radius of influence (inside a blended object).
     pub const AT_MAX: u8 = 16;
+    /// Its last migration found a root of its own primitive's field and bulges alone (no other
+    /// primitive, no obstacle reached it), which ride rigidly with the primitive: until a bulge
+    /// update the root stays where it is, and a substep may keep it (see `migrate`).
+    pub const RIGID: u8 = 32;
+    /// The same for its last bulge-free pass (`t0`: a root of its own primitive's field alone).
+    pub const RIGID0: u8 = 64;
+    /// Both (a moved primitive's seeds clear them: its bulges stay behind).
+    pub const KEPT_ROOTS: u8 = RIGID | RIGID0;
 }
 
 /// One seed: the distance `t` from its primitive's centre along its fixed axis.

@@ -187,7 +187,7 @@ impl World {
         for _ in 0..8 {
             let before = w.prims.object.clone();
             let mut m = StepMetrics::default();
-            w.surface(false, 0.0, &mut m);
+            w.surface(false, 0.0, false, &mut m);
             if w.prims.object == before {
                 break;
             }
@@ -195,7 +195,7 @@ impl World {
         w.init_rest_shares();
         let mut m = StepMetrics::default();
         if w.volume_active() {
-            w.surface(true, 0.0, &mut m);
+            w.surface(true, 0.0, false, &mut m);
         }
         w.finish_step(&mut m, Instant::now());
         w.metrics = m;
@@ -302,7 +302,7 @@ impl World {
             let h = self.dt / n as f64;
             let update = self.volume_active();
             for k in 0..n {
-                self.surface(update && k + 1 == n, self.solver.track, &mut m);
+                self.surface(update && k + 1 == n, self.solver.track, true, &mut m);
                 self.integrate(h, &mut m);
             }
             let Some((i, cause)) = self.fault() else {
@@ -338,7 +338,7 @@ impl World {
         let start = Instant::now();
         let mut m = StepMetrics { step: self.step, ..Default::default() };
         self.advance_fades();
-        self.surface(self.volume_active(), 0.0, &mut m);
+        self.surface(self.volume_active(), 0.0, false, &mut m);
         self.finish_step(&mut m, start);
         self.metrics = m;
         &self.metrics
@@ -372,18 +372,19 @@ impl World {
     /// too, and the correction passes, whose areas steer the gains, converge fully. (Tracking
     /// the second pass saves a quarter of `funnel-36-high`'s evaluations in `controlled` mode
     /// with the same distribution of area errors; tracking the corrections as well saved 4%
-    /// more and doubled the worst single-step area error, 1.7% to 3.3%.)
-    fn surface(&mut self, bulge_update: bool, track: f64, m: &mut StepMetrics) {
+    /// more and doubled the worst single-step area error, 1.7% to 3.3%.) In a `substep` of a
+    /// step (not a bulge update), a seed whose root is rigid keeps it (see `migrate`).
+    fn surface(&mut self, bulge_update: bool, track: f64, substep: bool, m: &mut StepMetrics) {
         if bulge_update {
             self.prims.truncate(self.bodies);
             self.bulge_sites.clear();
             self.neighbours(m);
-            self.migrate(Pass::BulgeFree, false, track, m);
+            self.migrate(Pass::BulgeFree, false, track, substep, m);
             self.place_bulges(track, m);
         } else {
             self.neighbours(m);
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
-            self.migrate(pass, false, track, m);
+            self.migrate(pass, false, track, substep, m);
         }
         self.influence(m);
     }
@@ -456,6 +457,10 @@ impl World {
         }
         self.prims.pos[i] = pos;
         self.prims.vel[i] = vel;
+        // its bulges stay where they were until the next bulge update: its seeds' roots move
+        for s in &mut self.seeds[i * self.n_seeds..(i + 1) * self.n_seeds] {
+            s.flags &= !crate::state::flags::KEPT_ROOTS;
+        }
         true
     }
 
@@ -507,7 +512,7 @@ impl World {
     }
 
     /// Migrates the seeds of every body primitive, or only of the `affected` ones.
-    fn migrate(&mut self, pass: Pass, only_affected: bool, track: f64, m: &mut StepMetrics) {
+    fn migrate(&mut self, pass: Pass, only_affected: bool, track: f64, reuse: bool, m: &mut StepMetrics) {
         let t = Instant::now();
         let ctx = Ctx {
             prims: &self.prims,
@@ -520,6 +525,7 @@ impl World {
             method: self.solver.root,
             track,
             fusion: self.fusion_possible,
+            reuse: reuse && self.solver.keep_rigid_roots,
         };
         let n = self.n_seeds;
         // tasks of `per` primitives, each with one sector scratch (its buffers settle at the
@@ -543,15 +549,14 @@ impl World {
                 }
             });
         });
-        let mut count = 0;
         for (i, o) in self.outs.iter().enumerate() {
             if !only_affected || self.affected[i] {
                 m.field_evals += o.evals as u64;
                 m.evals_per_seed_max = m.evals_per_seed_max.max(o.max_evals);
-                count += 1;
+                m.seed_migrations += (n - o.kept as usize) as u64;
+                m.seeds_kept += o.kept as u64;
             }
         }
-        m.seed_migrations += (count * n) as u64;
         m.phase_ms.migrate += ms(t);
     }
 
@@ -640,7 +645,7 @@ impl World {
         // second pass: the seeds the bulges reach
         self.neighbours(m);
         self.mark_affected();
-        self.migrate(Pass::WithBulges, true, track, m);
+        self.migrate(Pass::WithBulges, true, track, false, m);
         if fc <= 0.0 {
             return;
         }
@@ -709,7 +714,7 @@ impl World {
                 break;
             }
             self.mark_changed();
-            self.migrate(Pass::WithBulges, true, 0.0, m);
+            self.migrate(Pass::WithBulges, true, 0.0, false, m);
         }
     }
 

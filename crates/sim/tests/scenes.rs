@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use isoblob_sim::material::Blend;
-use isoblob_sim::scene::VolumeMode;
+use isoblob_sim::scene::{SolverParams, VolumeMode};
 use isoblob_sim::{World, WorldOptions};
 
 #[test]
@@ -39,6 +39,37 @@ fn root_finding_averages_at_most_four_evaluations_per_seed_in_funnel_36_medium()
     println!("funnel-36-medium: {mean:.3} field evaluations per seed migration");
     assert!(mean <= 4.0, "{mean}");
     assert!(mean >= 1.0);
+}
+
+/// Keeping rigid roots changes the cost, not the result: two copies of a pile, one step after
+/// one of them stops keeping (every seed migrates every substep), differ by less than 1e-5 of
+/// a radius at any seed, while the one that keeps skipped a good share of its seed updates.
+#[test]
+fn keeping_rigid_roots_moves_no_seed() {
+    for mode in [VolumeMode::Off, VolumeMode::Controlled] {
+        let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
+        s.volume.mode = mode;
+        let (mut a, mut b) = (world(&s), world(&s));
+        for _ in 0..300 {
+            a.step();
+            b.step();
+        }
+        assert_eq!(a.state_hash(), b.state_hash());
+        b.set_solver(SolverParams { keep_rigid_roots: false, ..s.solver });
+        let kept = a.step().seeds_kept;
+        assert_eq!(b.step().seeds_kept, 0);
+        let total = a.frame().metrics.seed_migrations + kept;
+        assert!(kept as f64 > 0.2 * total as f64, "{mode:?}: {kept} of {total} seed updates kept");
+        let (fa, fb) = (a.frame(), b.frame());
+        let mut worst: f64 = 0.0;
+        for i in 0..fa.bodies {
+            for (sa, sb) in fa.seeds_of(i).iter().zip(fb.seeds_of(i)) {
+                worst = worst.max((sa.t - sb.t).abs() / fa.primitives.radius[i]);
+            }
+        }
+        println!("{mode:?}: {kept} of {total} seed updates kept, largest difference {worst:.2e} R");
+        assert!(worst <= 1e-5, "{mode:?}: {worst:.2e} R");
+    }
 }
 
 #[test]
@@ -106,7 +137,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x0bea4970c6a4aeaa;
+const RAIN_250_PINNED: u64 = 0x50ee7470a3c6b1e6;
 
 /// One pinned hash per scene after 120 steps: a change of the numerics, however small, shows
 /// up here (re-pin deliberately, saying why, when the model changes).
@@ -149,22 +180,22 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x8c853a9ce03d4278),
-    ("funnel-36-high", VolumeMode::Paper, 0x40ebbb61afe79fe2),
-    ("clay", VolumeMode::Controlled, 0xc990369f61e7238d),
+    ("funnel-36-high", VolumeMode::Controlled, 0x456babc831beada4),
+    ("funnel-36-high", VolumeMode::Paper, 0x9da7ff4270fc201f),
+    ("clay", VolumeMode::Controlled, 0xc7fbc8046f53a2fc),
 ];
 
 const PINNED: &[(&str, u64)] = &[
-    ("drop-blob", 0xf092a50f5a196d83),
-    ("oil-water", 0xa3f8086ee3c39a65),
-    ("clay", 0x313cb9a74f927a47),
-    ("funnel-4-low", 0x518a64f8e0e7c2c1),
-    ("funnel-4-medium", 0x6a5029b544d714fe),
-    ("funnel-4-high", 0x52559e1c36bc296e),
-    ("funnel-18-low", 0xdc7764398c7133b3),
-    ("funnel-18-medium", 0x0658ccbb4d80273a),
-    ("funnel-18-high", 0x972eac1a20ff41ed),
-    ("funnel-36-low", 0x01f3bc79c1fcd5f5),
-    ("funnel-36-medium", 0x27357cfaee18dac5),
-    ("funnel-36-high", 0x15d6098f229e69ae),
+    ("drop-blob", 0x482b8dfbe4115503),
+    ("oil-water", 0x04c25d71cf0f356b),
+    ("clay", 0x5d4e9f16e07d56e7),
+    ("funnel-4-low", 0x9c4e3a5a28f99b1f),
+    ("funnel-4-medium", 0x86ab198fda69477e),
+    ("funnel-4-high", 0x75aabe12a2c71c61),
+    ("funnel-18-low", 0x46b7dec56d572307),
+    ("funnel-18-medium", 0xbcc24c55658f1bd6),
+    ("funnel-18-high", 0xc61404e60d24bcf0),
+    ("funnel-36-low", 0xe1411cd1e2351a6b),
+    ("funnel-36-medium", 0xcde073b466521265),
+    ("funnel-36-high", 0xde9198473668258a),
 ];

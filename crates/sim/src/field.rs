@@ -130,9 +130,10 @@ pub struct Contracting<'a> {
 }
 
 /// Calls `f` for each object other than `i`'s whose field exceeds `Iso` at `p`, over gathered
-/// neighbours (all of `i`'s, or a list keeping every one that reaches `p`; see `seed_sample`).
+/// neighbours (all of `i`'s, or a list keeping every one that reaches `p`; see `seed_sample`),
+/// with each member's field `F_j(p)` (in `weights`, a reused buffer; 0 where it does not reach).
 /// `prims` gives the neighbours' velocities.
-pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, mut f: impl FnMut(Contracting<'a>)) {
+pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, weights: &mut Vec<f64>, mut f: impl FnMut(Contracting<'a>, &[f64])) {
     let mut k = 0;
     while k < near.len() {
         let e = group_end(near, k);
@@ -140,13 +141,16 @@ pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, 
             let members = &near[k..e];
             let (mut field, mut gradient, mut vel) = (0.0, DVec2::ZERO, DVec2::ZERO);
             let (mut best, mut strongest) = (0.0, NONE);
+            weights.clear();
             for n in members {
                 let d = p - n.pos;
                 let q = d.length_squared() * n.inv_r2;
                 if q >= 1.0 {
+                    weights.push(0.0);
                     continue; // the kernel is exactly zero there
                 }
                 let (fj, gj) = field_and_gradient_q(d, q, n.inv_r2, n.strength);
+                weights.push(fj);
                 field += fj;
                 gradient += gj;
                 vel += prims.vel[n.j as usize] * fj;
@@ -156,7 +160,7 @@ pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, 
                 }
             }
             if field > ISO {
-                f(Contracting { object: members[0].object, field, gradient, velocity: vel / field, strongest, members });
+                f(Contracting { object: members[0].object, field, gradient, velocity: vel / field, strongest, members }, weights);
             }
         }
         k = e;

@@ -83,8 +83,9 @@ impl Grid {
 pub struct Neighbours {
     pub start: Vec<u32>,
     pub list: Vec<u32>,
-    /// Per chunk of [`CHUNK`] primitives: its lists and their lengths (filled in parallel).
-    parts: Vec<(Vec<u32>, Vec<u32>)>,
+    /// Per chunk of [`CHUNK`] primitives: its lists, their lengths, and a buffer of sort keys
+    /// (filled in parallel).
+    parts: Vec<(Vec<u32>, Vec<u32>, Vec<u64>)>,
 }
 
 /// Primitives per parallel task of the rebuild.
@@ -104,27 +105,30 @@ impl Neighbours {
         if self.parts.len() < chunks {
             self.parts.resize_with(chunks, Default::default);
         }
-        self.parts[..chunks].par_iter_mut().enumerate().for_each(|(c, (list, lens))| {
+        self.parts[..chunks].par_iter_mut().enumerate().for_each(|(c, (list, lens, keys))| {
             list.clear();
             lens.clear();
             for i in c * CHUNK..((c + 1) * CHUNK).min(owners) {
-                let first = list.len();
                 let ci = centres[i];
+                keys.clear();
                 grid.for_each_near(ci, |j| {
                     let reach = radii[i] + radii[j as usize];
                     if (centres[j as usize] - ci).length_squared() < reach * reach {
-                        list.push(j);
+                        // (object, index) packed into one integer: the sort compares keys that
+                        // sit in the buffer instead of looking both up per comparison
+                        keys.push((objects[j as usize] as u64) << 32 | j as u64);
                     }
                 });
-                list[first..].sort_unstable_by_key(|&j| (objects[j as usize], j));
-                lens.push((list.len() - first) as u32);
+                keys.sort_unstable();
+                list.extend(keys.iter().map(|&k| k as u32));
+                lens.push(keys.len() as u32);
             }
         });
         self.start.clear();
         self.list.clear();
         self.start.push(0);
         let mut end = 0;
-        for (list, lens) in &self.parts[..chunks] {
+        for (list, lens, _) in &self.parts[..chunks] {
             for &n in lens {
                 end += n;
                 self.start.push(end);

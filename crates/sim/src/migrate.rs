@@ -54,6 +54,8 @@ pub struct PrimOut {
     /// Seeds that kept their rigid root.
     pub kept: u32,
     near: Vec<u16>,
+    /// `for_each_contracting`'s member fields (reused).
+    weights: Vec<f64>,
 }
 
 /// Everything the job reads.
@@ -269,7 +271,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c_obstacle });
         }
         if s.contraction < 0.0 {
-            for_each_contracting(prims, sectors.list(k, m.t), p, |b| {
+            for_each_contracting(prims, sectors.list(k, m.t), p, &mut out.weights, |b, weights| {
                 let gl = b.gradient.length();
                 if gl <= 0.0 {
                     return;
@@ -280,11 +282,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 let force = n * mag;
                 load.add(n, w * cb);
                 out.force += force;
-                for n in b.members {
-                    let d = p - n.pos;
-                    let d2 = d.length_squared();
-                    if d2 < n.r2 {
-                        let fj = crate::kernel::field_and_gradient_q(d, d2 * n.inv_r2, n.inv_r2, n.strength).0;
+                // the reaction is shared by the members in proportion to their field at the seed
+                for (n, &fj) in b.members.iter().zip(weights) {
+                    if fj > 0.0 {
                         out.reactions.push((n.j, -force * (fj / b.field)));
                     }
                 }

@@ -53,6 +53,28 @@ pub fn write_png(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Resu
     img.save(path).with_context(|| format!("{}: cannot write the PNG", path.display()))
 }
 
+/// The corner of the panel where the fewest of its points lie (a third of each range from it),
+/// for the legend; lower left where they tie, so that the legend covers no line where it can.
+fn legend_corner(p: &Panel) -> SeriesLabelPosition {
+    let (x0, x1, y0, y1) = (p.x_range.0, p.x_range.1, p.y_range.0, p.y_range.1);
+    let (wx, wy) = ((x1 - x0) / 3.0, (y1 - y0) / 3.0);
+    let corners = [
+        (SeriesLabelPosition::LowerLeft, x0, y0),
+        (SeriesLabelPosition::UpperLeft, x0, y1 - wy),
+        (SeriesLabelPosition::LowerRight, x1 - wx, y0),
+        (SeriesLabelPosition::UpperRight, x1 - wx, y1 - wy),
+    ];
+    let count = |cx: f64, cy: f64| p.series.iter().flat_map(|s| &s.points).filter(|&&(x, y)| x >= cx && x <= cx + wx && y >= cy && y <= cy + wy).count();
+    let mut best = (usize::MAX, SeriesLabelPosition::LowerLeft);
+    for (pos, cx, cy) in corners {
+        let n = count(cx, cy);
+        if n < best.0 {
+            best = (n, pos);
+        }
+    }
+    best.1
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, p: &Panel) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, ("sans-serif", 20))
@@ -84,7 +106,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
+        .position(legend_corner(p))
         .label_font(("sans-serif", 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
@@ -165,4 +187,24 @@ pub fn write_bars(path: &Path, width: u32, height: u32, title: &str, y_label: &s
     }
     let img = image::RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("bad image buffer"))?;
     img.save(path).with_context(|| format!("{}: cannot write the PNG", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn panel(points: Vec<(f64, f64)>) -> Panel {
+        let series = vec![Series { label: "a".into(), points, dashed: false }];
+        Panel { title: String::new(), x_label: String::new(), y_label: String::new(), x_range: (0.0, 1.0), y_range: (0.0, 1.0), series }
+    }
+
+    #[test]
+    fn the_legend_goes_to_the_emptiest_corner() {
+        let rising: Vec<_> = (0..=20).map(|k| (k as f64 / 20.0, k as f64 / 20.0)).collect();
+        let falling: Vec<_> = (0..=20).map(|k| (k as f64 / 20.0, 1.0 - k as f64 / 20.0)).collect();
+        assert!(matches!(legend_corner(&panel(rising)), SeriesLabelPosition::UpperLeft));
+        assert!(matches!(legend_corner(&panel(falling)), SeriesLabelPosition::LowerLeft));
+        // nothing anywhere: lower left, as before
+        assert!(matches!(legend_corner(&panel(Vec::new())), SeriesLabelPosition::LowerLeft));
+    }
 }

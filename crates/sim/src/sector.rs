@@ -13,6 +13,9 @@
 //! order, so every field sum, and so the whole step, has the same bits as a sum over all
 //! neighbours: culling changes the cost only.
 //!
+//! An object whose members' discs all lie outside a sector's box (tested once on the box that
+//! bounds them) is skipped whole.
+//!
 //! Both lists hold the neighbours' data gathered into one contiguous array (centre, `R^2`,
 //! `1 / R^2`, strength, relation to `i`), so an evaluation reads memory in order instead of
 //! following indices into the primitive arrays.
@@ -74,6 +77,17 @@ pub struct Sectors {
     lists: Vec<Near>,
     start: Vec<u32>,
     window: Vec<(f64, f64)>,
+    /// Per object group of `all`: its range and the bounding box of its members' discs.
+    groups: Vec<Group>,
+}
+
+/// One object's members in a gathered list and the box that holds their discs of influence.
+#[derive(Clone, Copy, Debug)]
+struct Group {
+    start: usize,
+    end: usize,
+    lo: DVec2,
+    hi: DVec2,
 }
 
 impl Sectors {
@@ -105,6 +119,21 @@ impl Sectors {
         }));
         self.start.push(0);
         let eps = 1e-9 * t_max.max(1.0);
+        // each group's range and box, once: a sector whose box misses a group's box can have
+        // none of its members (each reaches a point only within its disc)
+        self.groups.clear();
+        let mut k = 0;
+        while k < self.all.len() {
+            let e = group_end(&self.all, k);
+            let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+            for n in &self.all[k..e] {
+                let reach = DVec2::splat(n.radius + eps);
+                lo = lo.min(n.pos - reach);
+                hi = hi.max(n.pos + reach);
+            }
+            self.groups.push(Group { start: k, end: e, lo, hi });
+            k = e;
+        }
         for first in (0..axes.len()).step_by(SEEDS_PER_SECTOR) {
             let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
             let end = (first + SEEDS_PER_SECTOR).min(axes.len());
@@ -117,11 +146,12 @@ impl Sectors {
                 }
             }
             if lo.x <= hi.x {
-                let mut k = 0;
-                while k < self.all.len() {
+                for &Group { start: k, end: e, lo: g_lo, hi: g_hi } in &self.groups {
+                    if g_lo.x >= hi.x || g_lo.y >= hi.y || g_hi.x <= lo.x || g_hi.y <= lo.y {
+                        continue;
+                    }
                     // one object's group: its members that reach the box, and a bound on its
                     // blended field anywhere in the box (each member at its least distance)
-                    let e = group_end(&self.all, k);
                     let first_kept = self.lists.len();
                     let other = self.all[k].kind == Kind::Other;
                     // the own object's group is always kept: start its bound at Iso
@@ -141,7 +171,6 @@ impl Sectors {
                     if other && bound < ISO - 1e-9 {
                         self.lists.truncate(first_kept);
                     }
-                    k = e;
                 }
             }
             self.start.push(self.lists.len() as u32);

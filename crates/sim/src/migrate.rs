@@ -139,6 +139,17 @@ impl LoadTensor {
     }
 }
 
+/// The `flags::RIGID0` bit of a seed after a pass that set its flags to `new` (from `old`): a
+/// bulge-free pass writes `t0`, so it is rigid there as it is now; a pass with bulges leaves
+/// `t0`, and the bit, as they were.
+fn rigid0(pass: Pass, new: u8, old: u8) -> u8 {
+    match pass {
+        Pass::BulgeFree if new & flags::RIGID != 0 => flags::RIGID0,
+        Pass::BulgeFree => 0,
+        Pass::WithBulges => old & flags::RIGID0,
+    }
+}
+
 /// Migrates the seeds of body primitive `i` and computes its contact output.
 /// `sectors` is scratch (one per task, reused).
 pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, sectors: &mut Sectors, pass: Pass) {
@@ -176,10 +187,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let Some(hit) = hit else {
                 let t = 0.5 * r;
                 let t_eq = if pass == Pass::BulgeFree { t } else { seed.t_eq };
-                // the root of its own field alone, and so of its own terms (it has no bulges); `t0`
-                // is one only where this pass wrote it
-                let rigid0 = if pass == Pass::BulgeFree { flags::RIGID0 } else { seed.flags & flags::RIGID0 };
-                *seed = Seed { t, t0: if pass == Pass::BulgeFree { t } else { seed.t0 }, t_eq, c: 0.0, flags: flags::VALID | flags::RIGID | rigid0, evals: 0, dominated_by: NONE };
+                // the root of its own field alone, and so of its own terms (it has no bulges)
+                let f = flags::VALID | flags::RIGID;
+                *seed = Seed { t, t0: if pass == Pass::BulgeFree { t } else { seed.t0 }, t_eq, c: 0.0, flags: f | rigid0(pass, f, seed.flags), evals: 0, dominated_by: NONE };
                 continue;
             };
             let t = hit.t;
@@ -246,11 +256,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             Ending::Root if hit.is_none() && c == 0.0 && !s.foreign => f |= flags::RIGID,
             Ending::Root => {}
         }
-        f |= match pass {
-            Pass::BulgeFree if f & flags::RIGID != 0 => flags::RIGID0,
-            Pass::BulgeFree => 0,
-            Pass::WithBulges => seed.flags & flags::RIGID0,
-        };
+        f |= rigid0(pass, f, seed.flags);
         let (t0, t_eq) = match pass {
             Pass::BulgeFree => (m.t, if c < 0.0 { seed.t_eq } else { m.t }),
             Pass::WithBulges => (seed.t0, seed.t_eq),

@@ -132,7 +132,8 @@ pub struct World {
     /// For each bulge (index - bodies): its site and its paper-mode strength.
     pub(crate) bulge_sites: Vec<(Site, f64)>,
     pub(crate) affected: Vec<bool>,
-    /// For each bulge (index - bodies): whether this correction pass changed its strength.
+    /// For each bulge (index - bodies): whether it is new (second pass) or this correction pass
+    /// changed its strength: the seeds it reaches migrate again.
     pub(crate) bulge_changed: Vec<bool>,
     /// Bulges placed so far on each body primitive in this update (their id slot).
     pub(crate) bulge_slots: Vec<u32>,
@@ -644,6 +645,8 @@ impl World {
         m.phase_ms.volume += ms(t);
         // second pass: the seeds the bulges reach
         self.neighbours(m);
+        self.bulge_changed.clear();
+        self.bulge_changed.resize(self.prims.len() - self.bodies, true);
         self.mark_affected();
         self.migrate(Pass::WithBulges, true, track, false, m);
         if fc <= 0.0 {
@@ -685,10 +688,9 @@ impl World {
                     continue;
                 }
                 let g1 = match last[idx] {
-                    Some((g_prev, a_prev)) if worse => {
-                        // back half-way toward the better gain; it stays the reference
+                    Some((g_prev, _)) if worse => {
+                        // back half-way toward the better gain; it stays the reference in `last`
                         c.gain = g_prev;
-                        last[idx] = Some((g_prev, a_prev));
                         0.5 * (g_prev + g)
                     }
                     Some((g_prev, a_prev)) => {
@@ -713,7 +715,7 @@ impl World {
             if !changed {
                 break;
             }
-            self.mark_changed();
+            self.mark_affected();
             self.migrate(Pass::WithBulges, true, 0.0, false, m);
         }
     }
@@ -726,15 +728,9 @@ impl World {
         }
     }
 
-    /// Marks the body primitives whose neighbour lists hold a bulge.
+    /// Marks the body primitives whose neighbour lists hold a bulge flagged in `bulge_changed`
+    /// (every bulge for the second pass, those whose strength changed for a correction pass).
     fn mark_affected(&mut self) {
-        for i in 0..self.bodies {
-            self.affected[i] = self.nbrs.of(i).iter().any(|&j| j as usize >= self.bodies);
-        }
-    }
-
-    /// Marks the body primitives whose neighbour lists hold a bulge whose strength changed.
-    fn mark_changed(&mut self) {
         let (bodies, changed) = (self.bodies, &self.bulge_changed);
         for i in 0..bodies {
             self.affected[i] = self.nbrs.of(i).iter().any(|&j| j as usize >= bodies && changed[j as usize - bodies]);

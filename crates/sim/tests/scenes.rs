@@ -139,6 +139,21 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
 
 const RAIN_250_PINNED: u64 = 0x50ee7470a3c6b1e6;
 
+/// The state hash of an embedded scene after 120 steps (in volume mode `mode` where given), and
+/// the most bulges it had on the way.
+fn after_120_steps(name: &str, mode: Option<VolumeMode>) -> (u64, usize) {
+    let mut s = isoblob_sim::embedded::resolve(name).unwrap();
+    if let Some(mode) = mode {
+        s.volume.mode = mode;
+    }
+    let mut w = world(&s);
+    let mut bulges = 0;
+    for _ in 0..120 {
+        bulges = bulges.max(w.step().bulges);
+    }
+    (w.state_hash(), bulges)
+}
+
 /// One pinned hash per scene after 120 steps: a change of the numerics, however small, shows
 /// up here (re-pin deliberately, saying why, when the model changes).
 #[test]
@@ -146,12 +161,9 @@ fn each_scene_ends_on_its_pinned_hash() {
     let pinned: &[(&str, u64)] = PINNED;
     let mut wrong = Vec::new();
     for &(name, hash) in pinned {
-        let mut w = embedded_world(name);
-        for _ in 0..120 {
-            w.step();
-        }
-        if w.state_hash() != hash {
-            wrong.push(format!("(\"{name}\", 0x{:016x}),", w.state_hash()));
+        let (got, _) = after_120_steps(name, None);
+        if got != hash {
+            wrong.push(format!("(\"{name}\", 0x{got:016x}),"));
         }
     }
     assert!(wrong.is_empty(), "hashes changed:\n{}", wrong.join("\n"));
@@ -164,16 +176,10 @@ fn each_scene_ends_on_its_pinned_hash() {
 fn volume_preservation_ends_on_its_pinned_hashes() {
     let mut wrong = Vec::new();
     for &(name, mode, hash) in PINNED_VOLUME {
-        let mut s = isoblob_sim::embedded::resolve(name).unwrap();
-        s.volume.mode = mode;
-        let mut w = world(&s);
-        let mut bulges = 0;
-        for _ in 0..120 {
-            bulges = bulges.max(w.step().bulges);
-        }
+        let (got, bulges) = after_120_steps(name, Some(mode));
         assert!(bulges > 0, "{name} {mode:?} made bulges");
-        if w.state_hash() != hash {
-            wrong.push(format!("(\"{name}\", VolumeMode::{mode:?}, 0x{:016x}),", w.state_hash()));
+        if got != hash {
+            wrong.push(format!("(\"{name}\", VolumeMode::{mode:?}, 0x{got:016x}),"));
         }
     }
     assert!(wrong.is_empty(), "hashes changed:\n{}", wrong.join("\n"));

@@ -5,6 +5,7 @@
 
 pub mod area;
 pub mod boundary;
+pub mod closing;
 pub mod cohesion;
 pub mod core;
 pub mod embedded;

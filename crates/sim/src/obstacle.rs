@@ -89,6 +89,28 @@ impl Obstacles {
         self.walls.is_none() && self.segments.is_empty()
     }
 
+    /// The fastest a centre at `p` moving at `v` approaches, along a contact normal, an obstacle
+    /// within `reach`: a seed clamped by a wall or segment pushes along that obstacle's normal
+    /// (`Hit::normal`), so the approach is `v` toward the wall (a box wall) or across the
+    /// segment (either side). 0 with none in reach.
+    pub fn approach_speed(&self, p: DVec2, v: DVec2, reach: f64) -> f64 {
+        let mut fastest: f64 = 0.0;
+        if let Some(w) = self.walls {
+            for (gap, speed) in [(p.x, -v.x), (p.y, -v.y), (w.x - p.x, v.x), (w.y - p.y, v.y)] {
+                if gap < reach {
+                    fastest = fastest.max(speed);
+                }
+            }
+        }
+        for s in &self.segments {
+            let e = s.b - s.a;
+            if point_segment_distance(p, s.a, s.b) < reach && e.length_squared() > 0.0 {
+                fastest = fastest.max(v.perp_dot(e).abs() / e.length());
+            }
+        }
+        fastest
+    }
+
     /// Indices of the segments within `reach` of `p` (the ones a primitive's seeds can meet),
     /// and whether any box wall is that close; written into `out`.
     pub fn near(&self, p: DVec2, reach: f64, out: &mut Vec<u16>) -> bool {
@@ -225,6 +247,21 @@ pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn approach_speed_is_the_normal_speed_toward_obstacles_in_reach() {
+        let o = Obstacles::from_specs(&[ObstacleSpec::Box, ObstacleSpec::Segment((300.0, 300.0), (400.0, 400.0))], DVec2::splat(700.0));
+        // falling beside the left wall: only moving toward it counts
+        assert_eq!(o.approach_speed(DVec2::new(45.0, 500.0), DVec2::new(30.0, -1500.0), 80.0), 0.0);
+        assert_eq!(o.approach_speed(DVec2::new(45.0, 500.0), DVec2::new(-30.0, -1500.0), 80.0), 30.0);
+        // above the floor: all of the fall
+        assert_eq!(o.approach_speed(DVec2::new(200.0, 60.0), DVec2::new(-30.0, -1500.0), 80.0), 1500.0);
+        // near the diagonal segment: the speed across it, from either side
+        let across = o.approach_speed(DVec2::new(350.0, 360.0), DVec2::new(0.0, -100.0), 80.0);
+        assert!((across - 100.0 / 2f64.sqrt()).abs() < 1e-9, "{across}");
+        // nothing in reach
+        assert_eq!(o.approach_speed(DVec2::new(200.0, 600.0), DVec2::new(0.0, -100.0), 20.0), 0.0);
+    }
 
     #[test]
     fn ray_meets_floor_and_segment() {

@@ -25,7 +25,8 @@
 //! Substeps: symplectic Euler is stable for `omega h < 2`. Each step takes
 //! `n = max(n_stiff, n_damp, n_cfl)` substeps (capped by `solver.max_substeps`):
 //! - `n_stiff = ceil(h omega_max / solver.omega_h)`, with `omega_max^2 = max_i k_i / m_i`; the
-//!   contact stiffness bound is `k_contact = 4 MAX_SLOPE k_c (1 + lambda v_max)` (a squashed seed
+//!   contact stiffness bound is `k_contact = 4 MAX_SLOPE k_c (1 + lambda v_i)`, `v_i` the fastest
+//!   approach to primitive `i` possible within the step (see `closing`; a squashed seed
 //!   pushes with `k_c |grad F| delta w`, `|grad F| <= MAX_SLOPE / R`, the contact length is at most
 //!   the diameter `R`, and both objects' seeds push the reduced mass `m/2`), and cohesion adds
 //!   `6 (1 + CORE_STIFFNESS) k_coh` (six neighbours in a packed object) to primitives of objects
@@ -50,6 +51,7 @@ use glam::DVec2;
 use rayon::prelude::*;
 
 use crate::boundary::Boundaries;
+use crate::closing::ClosingSpeeds;
 use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
 use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics};
 use crate::grid::{Grid, Neighbours};
@@ -100,6 +102,8 @@ pub struct World {
     pub(crate) solver: SolverParams,
     pub(crate) grid: Grid,
     pub(crate) nbrs: Neighbours,
+    /// Per body primitive, the approach speed the stiffness bound allows for (`closing`).
+    pub(crate) closing: ClosingSpeeds,
     pub(crate) outs: Vec<PrimOut>,
     /// Sector lists' scratch, one per migration task.
     pub(crate) sectors: Vec<Sectors>,
@@ -235,6 +239,7 @@ impl World {
             axes: axes(n_seeds),
             size,
             grid: Grid::default(),
+            closing: ClosingSpeeds::default(),
             nbrs: Neighbours::default(),
             outs: vec![PrimOut::default(); bodies],
             sectors: Vec::new(),
@@ -465,7 +470,7 @@ impl World {
         true
     }
 
-    fn choose_substeps(&self) -> u32 {
+    fn choose_substeps(&mut self) -> u32 {
         if let Some(n) = self.scene.substeps {
             return n;
         }
@@ -474,8 +479,8 @@ impl World {
         for i in 0..self.bodies {
             v_max = v_max.max(self.prims.vel[i].length());
         }
+        self.closing.update(&self.prims, self.bodies, &self.obstacles, self.size, h);
         let (kc, lambda) = (self.contact.stiffness, self.contact.damping);
-        let k_contact = 4.0 * MAX_SLOPE * kc * (1.0 + lambda * v_max);
         let mut rate2: f64 = 0.0;
         let mut damp: f64 = 0.0;
         let mut r_min = f64::INFINITY;
@@ -485,6 +490,7 @@ impl World {
                 let mat = &self.materials[self.prims.material[i] as usize];
                 let m = self.prims.mass[i];
                 let multi = o.bodies.len() > 1;
+                let k_contact = 4.0 * MAX_SLOPE * kc * (1.0 + lambda * self.closing.speed[i]);
                 let k = k_contact + if multi { 6.0 * (1.0 + CORE_STIFFNESS) * mat.cohesion.stiffness } else { 0.0 };
                 rate2 = rate2.max(k / m + self.core_rate[i]);
                 let c = kc * lambda * self.outs[i].load + if multi { 6.0 * mat.cohesion.damping } else { 0.0 };

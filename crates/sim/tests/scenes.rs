@@ -137,7 +137,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x50ee7470a3c6b1e6;
+const RAIN_250_PINNED: u64 = 0x736e340457bc0c3d;
 
 /// The state hash of an embedded scene after 120 steps (in volume mode `mode` where given), and
 /// the most bulges it had on the way.
@@ -186,22 +186,22 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x456babc831beada4),
-    ("funnel-36-high", VolumeMode::Paper, 0x9da7ff4270fc201f),
-    ("clay", VolumeMode::Controlled, 0xc7fbc8046f53a2fc),
+    ("funnel-36-high", VolumeMode::Controlled, 0xd52e20b7728cbc25),
+    ("funnel-36-high", VolumeMode::Paper, 0x722c3a5bf21cfc6d),
+    ("clay", VolumeMode::Controlled, 0x3c527e510f89a1c6),
 ];
 
 const PINNED: &[(&str, u64)] = &[
-    ("drop-blob", 0x482b8dfbe4115503),
-    ("oil-water", 0x04c25d71cf0f356b),
-    ("clay", 0x5d4e9f16e07d56e7),
-    ("funnel-4-low", 0x9c4e3a5a28f99b1f),
-    ("funnel-4-medium", 0x86ab198fda69477e),
-    ("funnel-4-high", 0x75aabe12a2c71c61),
-    ("funnel-18-low", 0x46b7dec56d572307),
-    ("funnel-18-medium", 0xbcc24c55658f1bd6),
-    ("funnel-18-high", 0xc61404e60d24bcf0),
-    ("funnel-36-low", 0xe1411cd1e2351a6b),
-    ("funnel-36-medium", 0xcde073b466521265),
-    ("funnel-36-high", 0xde9198473668258a),
+    ("drop-blob", 0xfb2989685cc59fc7),
+    ("oil-water", 0xbdbcad888be948a0),
+    ("clay", 0xdaed9c9c52ae3c54),
+    ("funnel-4-low", 0x10596bbb139c7a6f),
+    ("funnel-4-medium", 0xe2c92128709d2fa5),
+    ("funnel-4-high", 0xbebdb00a93530081),
+    ("funnel-18-low", 0x547862cca56cf523),
+    ("funnel-18-medium", 0x685e068a6dd5ad1e),
+    ("funnel-18-high", 0xa9b430be38ef6334),
+    ("funnel-36-low", 0x61ff19171177e100),
+    ("funnel-36-medium", 0xe17bcfd6bb42ab8e),
+    ("funnel-36-high", 0xbbe443a889315063),
 ];

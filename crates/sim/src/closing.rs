@@ -1,0 +1,95 @@
+//! Closing speeds for the substeps' contact stiffness bound.
+//!
+//! A squashed seed's reaction `R = k_c (-c) (1 - lambda v_n) N w` (eq. [6] with Hunt-Crossley
+//! damping) stiffens with the speed `-v_n` at which the two surfaces approach, so the stiffness
+//! bound of `World::choose_substeps` carries the factor `1 + lambda v`. Session 5 and before
+//! took `v` as the largest speed of any primitive: in a falling rain every blob falls at well
+//! over 1,000 units/s while no two of them approach faster than a few hundred, and the bound
+//! took 7 or 8 substeps a step where 3 or 4 are stable. Here `v` is per primitive: the
+//! largest relative speed `|v_i - v_j|` over every primitive `j` that could reach a seed of `i`
+//! within the step (`|x_i - x_j| < R_i + R_j + (|v_i| + |v_j|) h`: a field reaches no farther
+//! than its radius of influence and seeds lie within `R_i` of their centre), and the speed along
+//! an obstacle's normal toward each obstacle within `R_i + |v_i| h`. An approach speed `-v_n` is
+//! the normal part of a relative velocity (a contracting object's field-weighted velocity is a
+//! weighted mean of its members'), so it never exceeds that bound.
+
+use glam::DVec2;
+use rayon::prelude::*;
+
+use crate::grid::Grid;
+use crate::obstacle::Obstacles;
+use crate::state::Primitives;
+
+/// The per-primitive closing speeds (buffers reused between steps).
+#[derive(Clone, Debug, Default)]
+pub struct ClosingSpeeds {
+    grid: Grid,
+    /// For each body primitive, the bound on the approach speed of anything it can touch within
+    /// the step.
+    pub speed: Vec<f64>,
+}
+
+impl ClosingSpeeds {
+    /// Computes the speeds of the first `bodies` primitives of `prims` (bulges move with their
+    /// parents and count as neighbours) for a step of `dt`, on the current rayon pool.
+    pub fn update(&mut self, prims: &Primitives, bodies: usize, obstacles: &Obstacles, size: DVec2, dt: f64) {
+        let n = prims.len();
+        let (mut r_max, mut v_max) = (0.0f64, 0.0f64);
+        for k in 0..n {
+            r_max = r_max.max(prims.radius[k]);
+            v_max = v_max.max(prims.vel[k].length());
+        }
+        // a 3 x 3 block of cells holds every j within the largest reach
+        let cell = (2.0 * (r_max + v_max * dt)).max(1.0);
+        let margin = DVec2::splat(r_max);
+        self.grid.rebuild(&prims.pos, -margin, size + margin, cell);
+        self.speed.resize(bodies, 0.0);
+        let grid = &self.grid;
+        self.speed.par_iter_mut().enumerate().for_each(|(i, s)| {
+            let (x, v, r) = (prims.pos[i], prims.vel[i], prims.radius[i]);
+            let moves = v.length() * dt;
+            let mut fastest: f64 = 0.0;
+            grid.for_each_near(x, |j| {
+                let j = j as usize;
+                let reach = r + prims.radius[j] + moves + prims.vel[j].length() * dt;
+                if j != i && (prims.pos[j] - x).length_squared() < reach * reach {
+                    fastest = fastest.max((v - prims.vel[j]).length());
+                }
+            });
+            *s = fastest.max(obstacles.approach_speed(x, v, r + moves));
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::{Primitive, NONE};
+
+    fn blob(x: f64, y: f64, vx: f64, vy: f64) -> Primitive {
+        Primitive { id: 0, pos: DVec2::new(x, y), vel: DVec2::new(vx, vy), mass: 1.0, radius: 80.0, strength: 1.0, material: 0, object: 0, bulge_of: NONE }
+    }
+
+    #[test]
+    fn blobs_falling_together_close_at_their_relative_speed() {
+        let mut p = Primitives::default();
+        for (k, b) in [blob(500.0, 900.0, 0.0, -1500.0), blob(590.0, 900.0, 30.0, -1500.0), blob(1500.0, 900.0, 0.0, -1400.0), blob(500.0, 100.0, 0.0, -1500.0)].into_iter().enumerate() {
+            p.push(Primitive { id: k as u32, object: k as u32, ..b });
+        }
+        let walls = Obstacles::from_specs(&[crate::obstacle::ObstacleSpec::Box], DVec2::splat(2000.0));
+        let mut c = ClosingSpeeds::default();
+        c.update(&p, 4, &walls, DVec2::splat(2000.0), 1.0 / 60.0);
+        // the pair side by side: 30 apart in speed; the far one falls alone; the low one is
+        // 100 above the floor (within R + |v| h = 105) and meets it at its full fall speed
+        assert_eq!(c.speed[0], 30.0);
+        assert_eq!(c.speed[1], 30.0);
+        assert_eq!(c.speed[2], 0.0);
+        assert_eq!(c.speed[3], 1500.0);
+        // 1000 apart and approaching head-on at 2 x 33,000 units/s: they meet within the step
+        let mut q = Primitives::default();
+        q.push(blob(500.0, 1000.0, 0.0, -33_000.0));
+        q.push(Primitive { id: 1, object: 1, ..blob(500.0, 2000.0, 0.0, 33_000.0) });
+        c.update(&q, 2, &Obstacles::default(), DVec2::splat(4000.0), 1.0 / 60.0);
+        assert_eq!(c.speed, vec![66_000.0, 66_000.0]);
+    }
+}

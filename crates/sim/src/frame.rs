@@ -98,6 +98,7 @@ pub struct Frame<'a> {
     pub seeds: &'a [Seed],
     pub seeds_per_primitive: usize,
     pub axes: &'a [DVec2],
+    /// The objects, sorted by id.
     pub objects: &'a [ObjectInfo],
     pub contacts: &'a [Contact],
     pub boundaries: &'a Boundaries,
@@ -120,7 +121,8 @@ impl<'a> Frame<'a> {
         &self.boundaries.loops
     }
 
+    /// Object `id` (`objects` is sorted by id).
     pub fn object(&self, id: u32) -> Option<&'a ObjectInfo> {
-        self.objects.iter().find(|o| o.id == id)
+        self.objects.binary_search_by_key(&id, |o| o.id).ok().map(|k| &self.objects[k])
     }
 }

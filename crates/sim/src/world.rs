@@ -610,7 +610,8 @@ impl World {
                 e += 1;
             }
             let keep = (e - k).min(v.max_bulges_per_object as usize);
-            let index = self.objects.iter().position(|o| o.id == obj);
+            // `objects` is sorted by id (`rebuild_objects`)
+            let index = self.objects.binary_search_by_key(&obj, |o| o.id).ok();
             let bodies: &[u32] = index.map_or(&[], |x| &self.objects[x].bodies);
             let rest: f64 = bodies.iter().map(|&i| self.rest_share[i as usize]).sum();
             let area0 = if fc > 0.0 { self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, bodies) } else { 0.0 };
@@ -929,7 +930,14 @@ impl World {
             }
         }
         let objects = &self.objects;
-        self.controllers.retain(|id| objects.iter().any(|o| o.id == id));
+        // both sorted by id: one merge walk
+        let mut k = 0;
+        self.controllers.retain(|id| {
+            while k < objects.len() && objects[k].id < id {
+                k += 1;
+            }
+            k < objects.len() && objects[k].id == id
+        });
         m.bulges = self.prims.len() - self.bodies;
         m.area_error_max = self.objects.iter().filter(|o| o.rest_area > 0.0).map(|o| (o.area / o.rest_area - 1.0).abs()).fold(0.0, f64::max);
         m.squashed_seeds = self.seeds.iter().filter(|s| s.squashed()).count();

@@ -98,6 +98,10 @@ pub fn own_terms_only(near: &[Near], p: DVec2) -> bool {
         if n.new_group {
             acc = 0.0;
         }
+        // the own terms are allowed wherever they reach: no distance needed
+        if matches!(n.kind, Kind::Own | Kind::OwnBulge) {
+            continue;
+        }
         let d2 = (p - n.pos).length_squared();
         if d2 >= n.r2 {
             continue;

@@ -123,7 +123,8 @@ pub fn write_bars(path: &Path, width: u32, height: u32, title: &str, y_label: &s
     {
         let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("drawing: {e}"))?;
-        let y_max = groups.iter().flat_map(|g| g.1.iter().copied()).chain(reference.map(|r| r.0)).fold(1.0f64, |a, b| if b.is_finite() { a.max(b) } else { a }) * 1.15;
+        // headroom above the tallest bar for the legend (upper left), which covered it at 1.15
+        let y_max = groups.iter().flat_map(|g| g.1.iter().copied()).chain(reference.map(|r| r.0)).fold(1.0f64, |a, b| if b.is_finite() { a.max(b) } else { a }) * 1.45;
         let y_min = groups.iter().flat_map(|g| g.1.iter().copied()).fold(0.0f64, |a, b| if b.is_finite() { a.min(b) } else { a }) * 1.15;
         let n = categories.len() as f64;
         let mut chart = ChartBuilder::on(&root)

@@ -106,16 +106,14 @@ pub fn own_terms_only(near: &[Near], p: DVec2) -> bool {
         if d2 >= n.r2 {
             continue;
         }
-        match n.kind {
-            Kind::Own | Kind::OwnBulge => {}
-            Kind::SameBody | Kind::SameBulge => return false,
-            Kind::Other => {
-                // the kernel is never negative: once over Iso, the group's sum stays over
-                acc += crate::kernel::wyvill(d2 * n.inv_r2) * n.strength;
-                if acc > ISO {
-                    return false;
-                }
-            }
+        // another body of the object or a bulge of one reaches P
+        if n.kind != Kind::Other {
+            return false;
+        }
+        // the kernel is never negative: once over Iso, the group's sum stays over
+        acc += crate::kernel::wyvill(d2 * n.inv_r2) * n.strength;
+        if acc > ISO {
+            return false;
         }
     }
     true

@@ -164,7 +164,7 @@ impl Controllers {
         *self.get_or_insert(id) = c;
     }
 
-    /// Keeps the controllers of the objects `keep` says yes to (asked in ascending id).
+    /// Keeps the controllers of the objects `keep` says yes to.
     pub fn retain(&mut self, mut keep: impl FnMut(u32) -> bool) {
         self.0.retain(|e| keep(e.0));
     }

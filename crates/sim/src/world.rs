@@ -930,14 +930,7 @@ impl World {
             }
         }
         let objects = &self.objects;
-        // both sorted by id: one merge walk
-        let mut k = 0;
-        self.controllers.retain(|id| {
-            while k < objects.len() && objects[k].id < id {
-                k += 1;
-            }
-            k < objects.len() && objects[k].id == id
-        });
+        self.controllers.retain(|id| objects.binary_search_by_key(&id, |o| o.id).is_ok());
         m.bulges = self.prims.len() - self.bodies;
         m.area_error_max = self.objects.iter().filter(|o| o.rest_area > 0.0).map(|o| (o.area / o.rest_area - 1.0).abs()).fold(0.0, f64::max);
         m.squashed_seeds = self.seeds.iter().filter(|s| s.squashed()).count();

@@ -6,7 +6,7 @@
 
 use glam::DVec2;
 
-use crate::grid::Neighbours;
+use crate::grid::{within_reach, Neighbours};
 use crate::material::Material;
 use crate::state::Primitives;
 
@@ -49,7 +49,7 @@ pub fn add_cohesion(prims: &Primitives, n_body: usize, nbrs: &Neighbours, materi
         let mi = &materials[prims.material[i] as usize];
         for &j in nbrs.of(i) {
             let j = j as usize;
-            if j <= i || j >= n_body || prims.object[j] != obj {
+            if j <= i || j >= n_body || prims.object[j] != obj || !within_reach(prims.pos[i], prims.radius[i], prims.pos[j], prims.radius[j]) {
                 continue;
             }
             let mj = &materials[prims.material[j] as usize];

@@ -69,6 +69,9 @@ pub struct StepMetrics {
     pub seed_migrations: u64,
     /// Seeds that kept a rigid root in a substep instead of migrating (see `migrate`).
     pub seeds_kept: u64,
+    /// Rebuilds of the neighbour lists over the whole step (the others reused them; see
+    /// `grid::Neighbours`).
+    pub neighbour_rebuilds: u32,
     pub evals_per_seed_mean: f64,
     pub evals_per_seed_max: u32,
     pub objects: usize,

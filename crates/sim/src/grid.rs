@@ -77,8 +77,15 @@ impl Grid {
 }
 
 /// Per-primitive neighbour lists in one flat buffer: `list[start[i]..start[i+1]]` holds every
-/// `j` (including `i`) with `|x_i - x_j| < R_i + R_j`, sorted by (object, index) so that the
-/// primitives of one object are contiguous.
+/// `j` (including `i`) with `|x_i - x_j| < R_i + R_j` ([`within_reach`]), sorted by (object,
+/// index) so that the primitives of one object are contiguous.
+///
+/// The lists are Verlet lists: built with a skin (`|x_i - x_j| < R_i + R_j + skin`), they hold
+/// every pair within reach for as long as the primitives are the same ones (count, radii and
+/// objects, which set the order) and none has moved more than half the skin since
+/// ([`Neighbours::still_valid`]), so most substeps reuse them. Every user either skips the
+/// pairs out of reach (their fields and forces are exactly zero there) or tests
+/// [`within_reach`], so the step has the same bits as with lists rebuilt every substep.
 #[derive(Clone, Debug, Default)]
 pub struct Neighbours {
     pub start: Vec<u32>,
@@ -86,6 +93,24 @@ pub struct Neighbours {
     /// Per chunk of [`CHUNK`] primitives: its lists, their lengths, and a buffer of sort keys
     /// (filled in parallel).
     parts: Vec<(Vec<u32>, Vec<u32>, Vec<u64>)>,
+    /// The primitives as the lists were built for: centres, radii, objects, and the skin.
+    built_pos: Vec<DVec2>,
+    built_radius: Vec<f64>,
+    built_object: Vec<u32>,
+    built_owners: usize,
+    skin: f64,
+}
+
+/// The lists' skin, as a fraction of the largest radius of influence: a wider skin rebuilds
+/// less often and lists more pairs out of reach.
+pub const SKIN: f64 = 0.15;
+
+/// Whether primitives at `a` and `b` (radii of influence `ra`, `rb`) are within reach of each
+/// other, `|a - b| < R_a + R_b`: the pairs a neighbour list must hold.
+#[inline]
+pub fn within_reach(a: DVec2, ra: f64, b: DVec2, rb: f64) -> bool {
+    let reach = ra + rb;
+    (b - a).length_squared() < reach * reach
 }
 
 /// Primitives per parallel task of the rebuild.
@@ -96,11 +121,32 @@ impl Neighbours {
         &self.list[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
+    /// Whether the lists still hold every pair within reach (see [`Neighbours`]) for the first
+    /// `owners` of these primitives. A move common to all of them changes no distance: each
+    /// displacement is taken relative to the centre of the box that bounds them all (a rain
+    /// falling together keeps its lists), and then none may exceed half the skin.
+    pub fn still_valid(&self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize) -> bool {
+        if owners != self.built_owners || centres.len() != self.built_pos.len() || radii != &self.built_radius[..] || objects != &self.built_object[..] {
+            return false;
+        }
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for (&c, &b) in centres.iter().zip(&self.built_pos) {
+            lo = lo.min(c - b);
+            hi = hi.max(c - b);
+        }
+        let common = 0.5 * (lo + hi);
+        // half the skin, less a hair for the rounding of the distances
+        let half = 0.5 * self.skin * (1.0 - 1e-9);
+        // (a NaN centre fails the comparison: the lists are rebuilt)
+        centres.iter().zip(&self.built_pos).all(|(&c, &b)| (c - b - common).length_squared() < half * half)
+    }
+
     /// Rebuilds the lists of the first `owners` primitives (those that carry seeds; bulges
-    /// appear in lists but need none of their own) from the grid of all of them. Chunks of
-    /// primitives are searched in parallel (on the current rayon pool) and joined in order, so
-    /// the lists do not depend on the thread count.
-    pub fn rebuild(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize) {
+    /// appear in lists but need none of their own) from the grid of all of them (cells of at
+    /// least `2 R_max + skin`), with the skin `skin`. Chunks of primitives are searched in
+    /// parallel (on the current rayon pool) and joined in order, so the lists do not depend on
+    /// the thread count.
+    pub fn rebuild(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64) {
         let chunks = owners.div_ceil(CHUNK);
         if self.parts.len() < chunks {
             self.parts.resize_with(chunks, Default::default);
@@ -112,7 +158,7 @@ impl Neighbours {
                 let ci = centres[i];
                 keys.clear();
                 grid.for_each_near(ci, |j| {
-                    let reach = radii[i] + radii[j as usize];
+                    let reach = radii[i] + radii[j as usize] + skin;
                     if (centres[j as usize] - ci).length_squared() < reach * reach {
                         // (object, index) packed into one integer: the sort compares keys that
                         // sit in the buffer instead of looking both up per comparison
@@ -135,6 +181,14 @@ impl Neighbours {
             }
             self.list.extend_from_slice(list);
         }
+        self.built_pos.clear();
+        self.built_pos.extend_from_slice(centres);
+        self.built_radius.clear();
+        self.built_radius.extend_from_slice(radii);
+        self.built_object.clear();
+        self.built_object.extend_from_slice(objects);
+        self.built_owners = owners;
+        self.skin = skin;
     }
 }
 
@@ -158,7 +212,7 @@ mod tests {
         let mut g = Grid::default();
         g.rebuild(&centres, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0);
         let mut nb = Neighbours::default();
-        nb.rebuild(&g, &centres, &radii, &objects, 300);
+        nb.rebuild(&g, &centres, &radii, &objects, 300, 0.0);
         for i in 0..300 {
             let mut brute: Vec<u32> = (0..300u32)
                 .filter(|&j| (centres[j as usize] - centres[i]).length() < radii[i] + radii[j as usize])
@@ -166,5 +220,54 @@ mod tests {
             brute.sort_unstable_by_key(|&j| (objects[j as usize], j));
             assert_eq!(nb.of(i), &brute[..]);
         }
+    }
+
+    #[test]
+    fn verlet_lists_hold_every_pair_in_reach_until_a_primitive_moves_half_the_skin() {
+        let mut s = 987654321u64;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut centres: Vec<DVec2> = (0..300).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
+        let radii: Vec<f64> = (0..300).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
+        let objects: Vec<u32> = (0..300).map(|i| (i % 7) as u32).collect();
+        let skin = SKIN * 80.0;
+        let mut g = Grid::default();
+        g.rebuild(&centres, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0 + skin);
+        let mut nb = Neighbours::default();
+        nb.rebuild(&g, &centres, &radii, &objects, 300, skin);
+        assert!(nb.still_valid(&centres, &radii, &objects, 300));
+        // all of them move three skins together, and each up to 0.45 skin in a direction of
+        // its own
+        for c in centres.iter_mut() {
+            let a = next() * std::f64::consts::TAU;
+            *c += DVec2::new(3.0 * skin, -2.0 * skin) + DVec2::new(a.cos(), a.sin()) * (0.45 * skin * next());
+        }
+        assert!(nb.still_valid(&centres, &radii, &objects, 300));
+        let (mut held, mut extra) = (0, 0);
+        for i in 0..300 {
+            let list = nb.of(i);
+            assert!(list.windows(2).all(|w| (objects[w[0] as usize], w[0]) < (objects[w[1] as usize], w[1])), "sorted by (object, index)");
+            for j in 0..300 {
+                if within_reach(centres[i], radii[i], centres[j], radii[j]) {
+                    assert!(list.contains(&(j as u32)), "{j} within reach of {i} but not listed");
+                    held += 1;
+                }
+            }
+            extra += list.len();
+        }
+        assert!(extra > held, "the skin lists pairs out of reach too");
+        // one primitive past half the skin, a changed object or radius, another count: rebuild
+        let mut moved = centres.clone();
+        moved[17] += DVec2::new(2.0 * skin, 0.0);
+        assert!(!nb.still_valid(&moved, &radii, &objects, 300));
+        let mut relabelled = objects.clone();
+        relabelled[3] = 99;
+        assert!(!nb.still_valid(&centres, &radii, &relabelled, 300));
+        let mut grown = radii.clone();
+        grown[5] += 1.0;
+        assert!(!nb.still_valid(&centres, &grown, &objects, 300));
+        assert!(!nb.still_valid(&centres[..299], &radii[..299], &objects[..299], 299));
     }
 }

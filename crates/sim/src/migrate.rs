@@ -12,7 +12,7 @@ use crate::material::BlendTable;
 use crate::obstacle::Obstacles;
 use crate::root::{migrate_with, Ending, Method};
 use crate::scene::ContactParams;
-use crate::grid::Neighbours;
+use crate::grid::{within_reach, Neighbours};
 use crate::state::{flags, Primitives, Seed, NONE};
 
 /// What a contact piece touches.
@@ -98,7 +98,7 @@ fn is_alone(prims: &Primitives, nbrs: &[u32], i: usize) -> bool {
         let j = j as usize;
         let obj = prims.object[j];
         if obj == obj_i {
-            if j != i {
+            if j != i && within_reach(prims.pos[i], prims.radius[i], prims.pos[j], prims.radius[j]) {
                 return false;
             }
             continue;

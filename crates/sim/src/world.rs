@@ -2,7 +2,8 @@
 //!
 //! One step is one frame of simulated time (`scene.dt`, 1/60 s by default), made of substeps.
 //! Each substep:
-//! 1. rebuilds the uniform grid and the neighbour lists;
+//! 1. rebuilds the uniform grid and the neighbour lists, unless the lists built last still hold
+//!    every pair within reach (Verlet lists with a skin, see `grid::Neighbours`);
 //! 2. migrates every seed (in parallel, a few primitives per task) and sums the reactions of the
 //!    squashed seeds;
 //! 3. rebuilds the influence graph from the invalidation and fusion edges (objects);
@@ -54,7 +55,7 @@ use crate::boundary::Boundaries;
 use crate::closing::ClosingSpeeds;
 use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
 use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics};
-use crate::grid::{Grid, Neighbours};
+use crate::grid::{within_reach, Grid, Neighbours, SKIN};
 use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
 use crate::influence::{assign_object_ids, IdScratch, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
@@ -510,11 +511,16 @@ impl World {
 
     fn neighbours(&mut self, m: &mut StepMetrics) {
         let t = Instant::now();
-        let r_max = self.prims.radius.iter().copied().fold(0.0, f64::max);
-        let margin = DVec2::splat(r_max);
-        self.grid.rebuild(&self.prims.pos, -margin, self.size + margin, 2.0 * r_max.max(1.0));
-        let (nbrs, grid, prims, bodies) = (&mut self.nbrs, &self.grid, &self.prims, self.bodies);
-        self.pool.install(|| nbrs.rebuild(grid, &prims.pos, &prims.radius, &prims.object, bodies));
+        let prims = &self.prims;
+        if !self.nbrs.still_valid(&prims.pos, &prims.radius, &prims.object, self.bodies) {
+            let r_max = prims.radius.iter().copied().fold(0.0, f64::max);
+            let skin = SKIN * r_max;
+            let margin = DVec2::splat(r_max);
+            self.grid.rebuild(&prims.pos, -margin, self.size + margin, (2.0 * r_max + skin).max(1.0));
+            let (nbrs, grid, bodies) = (&mut self.nbrs, &self.grid, self.bodies);
+            self.pool.install(|| nbrs.rebuild(grid, &prims.pos, &prims.radius, &prims.object, bodies, skin));
+            m.neighbour_rebuilds += 1;
+        }
         m.phase_ms.neighbours += ms(t);
     }
 
@@ -740,7 +746,11 @@ impl World {
     fn mark_affected(&mut self) {
         let (bodies, changed) = (self.bodies, &self.bulge_changed);
         for i in 0..bodies {
-            self.affected[i] = self.nbrs.of(i).iter().any(|&j| j as usize >= bodies && changed[j as usize - bodies]);
+            let (x, r) = (self.prims.pos[i], self.prims.radius[i]);
+            self.affected[i] = self.nbrs.of(i).iter().any(|&j| {
+                let j = j as usize;
+                j >= bodies && changed[j - bodies] && within_reach(x, r, self.prims.pos[j], self.prims.radius[j])
+            });
         }
     }
 

@@ -41,6 +41,32 @@ fn root_finding_averages_at_most_four_evaluations_per_seed_in_funnel_36_medium()
     assert!(mean >= 1.0);
 }
 
+/// The neighbour lists are Verlet lists: a pile at rest rebuilds them for the bulge update
+/// alone (twice a step: without bulges, then with the new ones), or with no volume
+/// preservation hardly ever, and every substep between reuses them. (That they change no bit
+/// is what the pinned hashes show: they were pinned with lists rebuilt every substep.)
+#[test]
+fn a_pile_at_rest_reuses_its_neighbour_lists() {
+    for (mode, most) in [(VolumeMode::Off, 0.1), (VolumeMode::Controlled, 2.0)] {
+        let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
+        s.volume.mode = mode;
+        let mut w = world(&s);
+        for _ in 0..600 {
+            w.step();
+        }
+        let (mut rebuilds, mut substeps) = (0, 0);
+        for _ in 0..100 {
+            let m = w.step();
+            rebuilds += m.neighbour_rebuilds;
+            substeps += m.substeps;
+        }
+        let per_step = rebuilds as f64 / 100.0;
+        println!("{mode:?}: {per_step} rebuilds a step over {substeps} substeps");
+        assert!(per_step <= most, "{mode:?}: {per_step} rebuilds a step");
+        assert!(substeps >= 250, "{mode:?}: {substeps} substeps in 100 steps");
+    }
+}
+
 /// Keeping rigid roots changes the cost, not the result: two copies of a pile, one step after
 /// one of them stops keeping (every seed migrates every substep), differ by less than 1e-5 of
 /// a radius at any seed, while the one that keeps skipped a good share of its seed updates.

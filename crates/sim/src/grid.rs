@@ -121,6 +121,11 @@ impl Neighbours {
         &self.list[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
+    /// Whether the lists were built for more primitives than carry seeds (bulges among them).
+    pub fn holds_bulges(&self) -> bool {
+        self.built_pos.len() > self.built_owners
+    }
+
     /// Whether the lists still hold every pair within reach (see [`Neighbours`]) for the first
     /// `owners` of these primitives. A move common to all of them changes no distance: each
     /// displacement is taken relative to the centre of the box that bounds them all (a rain

@@ -103,6 +103,10 @@ pub struct World {
     pub(crate) solver: SolverParams,
     pub(crate) grid: Grid,
     pub(crate) nbrs: Neighbours,
+    /// The other set of lists: the body primitives' alone while `nbrs` holds the bulges too,
+    /// and the other way round. The bulge update's first pass and the other substeps then
+    /// each keep their own Verlet lists (see `neighbours`).
+    pub(crate) nbrs_other: Neighbours,
     /// Per body primitive, the approach speed the stiffness bound allows for (`closing`).
     pub(crate) closing: ClosingSpeeds,
     pub(crate) outs: Vec<PrimOut>,
@@ -242,6 +246,7 @@ impl World {
             grid: Grid::default(),
             closing: ClosingSpeeds::default(),
             nbrs: Neighbours::default(),
+            nbrs_other: Neighbours::default(),
             outs: vec![PrimOut::default(); bodies],
             sectors: Vec::new(),
             forces: vec![DVec2::ZERO; bodies],
@@ -511,6 +516,11 @@ impl World {
 
     fn neighbours(&mut self, m: &mut StepMetrics) {
         let t = Instant::now();
+        // lists with bulges and lists without are kept apart: at a bulge update the bulges
+        // go and come back, mostly where they were
+        if self.nbrs.holds_bulges() != (self.prims.len() > self.bodies) {
+            std::mem::swap(&mut self.nbrs, &mut self.nbrs_other);
+        }
         let prims = &self.prims;
         if !self.nbrs.still_valid(&prims.pos, &prims.radius, &prims.object, self.bodies) {
             let r_max = prims.radius.iter().copied().fold(0.0, f64::max);

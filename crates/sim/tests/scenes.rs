@@ -41,13 +41,14 @@ fn root_finding_averages_at_most_four_evaluations_per_seed_in_funnel_36_medium()
     assert!(mean >= 1.0);
 }
 
-/// The neighbour lists are Verlet lists: a pile at rest rebuilds them for the bulge update
-/// alone (twice a step: without bulges, then with the new ones), or with no volume
-/// preservation hardly ever, and every substep between reuses them. (That they change no bit
-/// is what the pinned hashes show: they were pinned with lists rebuilt every substep.)
+/// The neighbour lists are Verlet lists: a pile at rest hardly ever rebuilds them without volume
+/// preservation, and with it once a step, for the bulges the bulge update places (the bulge-free
+/// first pass keeps lists of its own; the new bulges come in the order of their sites' losses,
+/// which near-equal losses swap, so a bulge's index seldom sits where it did). That they change
+/// no bit is what the pinned hashes show: they were pinned with lists rebuilt every substep.
 #[test]
 fn a_pile_at_rest_reuses_its_neighbour_lists() {
-    for (mode, most) in [(VolumeMode::Off, 0.1), (VolumeMode::Controlled, 2.0)] {
+    for (mode, most) in [(VolumeMode::Off, 0.1), (VolumeMode::Controlled, 1.0)] {
         let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
         s.volume.mode = mode;
         let mut w = world(&s);

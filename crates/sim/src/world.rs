@@ -516,8 +516,9 @@ impl World {
 
     fn neighbours(&mut self, m: &mut StepMetrics) {
         let t = Instant::now();
-        // lists with bulges and lists without are kept apart: at a bulge update the bulges
-        // go and come back, mostly where they were
+        // lists with bulges and lists without are kept apart, so the bulge update's bulge-free
+        // pass reuses its own lists (the lists with bulges are rebuilt after it: the new bulges
+        // come in the order of their sites' losses, and seldom at the same index)
         if self.nbrs.holds_bulges() != (self.prims.len() > self.bodies) {
             std::mem::swap(&mut self.nbrs, &mut self.nbrs_other);
         }

@@ -4,7 +4,7 @@ use glam::DVec2;
 
 use crate::boundary::{BoundaryLoop, Boundaries};
 use crate::material::Material;
-use crate::migrate::Touching;
+use crate::contact::Touching;
 use crate::obstacle::Obstacles;
 use crate::state::{Primitives, Seed};
 

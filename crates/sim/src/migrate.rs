@@ -5,6 +5,7 @@
 
 use glam::DVec2;
 
+use crate::contact::{ContactPiece, Pieces};
 use crate::field::{for_each_contracting, own_terms_only, seed_sample};
 use crate::sector::Sectors;
 use crate::kernel::ISO;
@@ -15,27 +16,10 @@ use crate::scene::ContactParams;
 use crate::grid::{within_reach, Neighbours};
 use crate::state::{flags, Primitives, Seed, NONE};
 
-/// What a contact piece touches.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Touching {
-    Object(u32),
-    Obstacle,
-}
-
-/// The reaction of one squashed seed.
-#[derive(Clone, Copy, Debug)]
-pub struct ContactPiece {
-    pub with: Touching,
-    /// Force on the seed's primitive.
-    pub force: DVec2,
-    /// `-c` of this contact at the seed.
-    pub compression: f64,
-}
-
 /// A primitive's output for one substep (buffers reused between substeps).
 #[derive(Clone, Debug, Default)]
 pub struct PrimOut {
-    /// Sum of the reactions on this primitive.
+    /// Sum of the reactions on this primitive (evaluated from `contacts` in each substep).
     pub force: DVec2,
     /// Equal and opposite reactions on primitives of other objects.
     pub reactions: Vec<(u32, DVec2)>,
@@ -43,7 +27,8 @@ pub struct PrimOut {
     pub edges: Vec<u32>,
     /// Primitives of other objects this one fuses with (contact past the pair's threshold).
     pub fuse: Vec<u32>,
-    pub contacts: Vec<ContactPiece>,
+    /// The contact pieces of its squashed seeds.
+    pub contacts: Pieces,
     /// The contact load (sets the damping bound): the largest eigenvalue of the load tensor
     /// `sum (-c) w N N^T` over the valid squashed seeds' contact pieces, the most the contact
     /// damping `k_c lambda (-c) w (v . N) N` can grow per unit of velocity in any direction (at
@@ -117,6 +102,14 @@ fn is_alone(prims: &Primitives, nbrs: &[u32], i: usize) -> bool {
     true
 }
 
+/// `|dF_i/dt|` of primitive `i`'s own field (radius of influence `r`, strength `s`) at distance
+/// `t` from its centre: how fast the compression of a seed clamped by an obstacle grows as the
+/// primitive comes closer to it (times the cosine between the axis and the wall's normal).
+fn own_slope(t: f64, r: f64, s: f64) -> f64 {
+    let (_, df) = crate::kernel::wyvill_dq(t * t / (r * r));
+    -s * df * 2.0 * t / (r * r)
+}
+
 /// `sum a N N^T` over contact pieces of load `a` and normal `N` (symmetric 2x2).
 #[derive(Default)]
 struct LoadTensor {
@@ -154,24 +147,20 @@ fn rigid0(pass: Pass, new: u8, old: u8) -> u8 {
 /// `sectors` is scratch (one per task, reused).
 pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, sectors: &mut Sectors, pass: Pass) {
     let prims = ctx.prims;
-    out.force = DVec2::ZERO;
-    out.reactions.clear();
     out.edges.clear();
     out.fuse.clear();
-    out.contacts.clear();
+    out.contacts.clear(prims.pos[i]);
     out.load = 0.0;
     out.evals = 0;
     out.max_evals = 0;
     out.kept = 0;
     let x = prims.pos[i];
-    let v = prims.vel[i];
     let r = prims.radius[i];
     let nbrs = ctx.nbrs.of(i);
     let has_obstacles = !ctx.obstacles.is_empty();
     let near_walls = has_obstacles && ctx.obstacles.near(x, r, &mut out.near);
     let check_obstacles = near_walls || !out.near.is_empty();
     let dtheta = std::f64::consts::TAU / seeds.len() as f64;
-    let (kc, lambda) = (ctx.contact.stiffness, ctx.contact.damping);
     let mut load = LoadTensor::default();
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
@@ -203,10 +192,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             if c < 0.0 {
                 let w = seed.t_eq.max(t) * dtheta;
                 let n = hit.normal;
-                let mag = w * -c * kc * (1.0 - lambda * v.dot(n)).max(0.0);
                 load.add(n, -c * w);
-                out.force += n * mag;
-                out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c });
+                out.contacts.pieces.push(ContactPiece::obstacle(n, w, -c, own_slope(t, r, 1.0) * -u.dot(n)));
             }
             continue;
         }
@@ -272,9 +259,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         if let Some(hit) = hit.filter(|_| clamped) {
             let n = hit.normal;
             load.add(n, -c_obstacle * w);
-            let mag = w * -c_obstacle * kc * (1.0 - lambda * v.dot(n)).max(0.0);
-            out.force += n * mag;
-            out.contacts.push(ContactPiece { with: Touching::Obstacle, force: n * mag, compression: -c_obstacle });
+            out.contacts.pieces.push(ContactPiece::obstacle(n, w, -c_obstacle, own_slope(m.t, r, prims.strength[i]) * -u.dot(n)));
         }
         if s.contraction < 0.0 {
             for_each_contracting(prims, sectors.list(k, m.t), p, &mut out.weights, |b, weights| {
@@ -284,17 +269,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 }
                 let n = -b.gradient / gl;
                 let cb = b.field - ISO;
-                let mag = w * cb * kc * (1.0 - lambda * (v - b.velocity).dot(n)).max(0.0);
-                let force = n * mag;
                 load.add(n, w * cb);
-                out.force += force;
-                // the reaction is shared by the members in proportion to their field at the seed
-                for (n, &fj) in b.members.iter().zip(weights) {
-                    if fj > 0.0 {
-                        out.reactions.push((n.j, -force * (fj / b.field)));
-                    }
-                }
-                out.contacts.push(ContactPiece { with: Touching::Object(b.object), force, compression: cb });
+                let members = b.members.iter().zip(weights).filter(|(m, _)| (p - m.pos).length_squared() * m.inv_r2 < 1.0).map(|(m, &fj)| (m.j, fj));
+                out.contacts.push_object(prims, b.object, n, w, cb, 0.5 * gl, b.field, members);
                 if ctx.fusion {
                     let rule = ctx.blend.rule(prims.material[i], prims.material[b.strongest as usize]);
                     if rule.fusion_threshold().is_some_and(|th| cb > th) {

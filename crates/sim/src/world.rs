@@ -60,7 +60,8 @@ use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
 use crate::influence::{assign_object_ids, IdScratch, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
-use crate::migrate::{migrate_primitive, Ctx, Pass, PrimOut, Touching};
+use crate::contact::Touching;
+use crate::migrate::{migrate_primitive, Ctx, Pass, PrimOut};
 use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
 use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
@@ -811,6 +812,13 @@ impl World {
 
     fn integrate(&mut self, h: f64, m: &mut StepMetrics) {
         let t = Instant::now();
+        let (prims, kc, lambda) = (&self.prims, self.contact.stiffness, self.contact.damping);
+        self.pool.install(|| {
+            self.outs.par_iter_mut().enumerate().for_each(|(i, o)| {
+                o.reactions.clear();
+                o.force = o.contacts.evaluate(prims, i, kc, lambda, &mut o.reactions);
+            })
+        });
         for i in 0..self.bodies {
             self.forces[i] = self.outs[i].force;
         }
@@ -933,7 +941,7 @@ impl World {
         pieces.clear();
         for (i, o) in self.outs.iter().enumerate() {
             let obj = self.prims.object[i];
-            for p in &o.contacts {
+            for p in &o.contacts.pieces {
                 pieces.push((obj, p.with, pieces.len() as u32, p.force, p.compression));
             }
         }

@@ -119,11 +119,16 @@ pub struct SolverParams {
     /// alone, and that nothing else reaches, keeps it instead of migrating (see `migrate`);
     /// false migrates every seed every substep.
     pub keep_rigid_roots: bool,
+    /// After the step's surface update (its first substep), a primitive migrates its seeds
+    /// again only when it may have come closer to something it can touch than `cfl` of its
+    /// visible radius; meanwhile its contact pieces are carried by their first-order change (see
+    /// `World::surface_moving`, `contact`). False migrates every seed in every substep.
+    pub reuse_surface: bool,
 }
 
 impl Default for SolverParams {
     fn default() -> Self {
-        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true }
+        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true, reuse_surface: true }
     }
 }
 

@@ -142,6 +142,8 @@ pub struct World {
     /// For each bulge (index - bodies): its site and its paper-mode strength.
     pub(crate) bulge_sites: Vec<(Site, f64)>,
     pub(crate) affected: Vec<bool>,
+    /// The substep of the current step in which each body primitive's seeds last migrated.
+    pub(crate) surfaced: Vec<u32>,
     /// For each bulge (index - bodies): whether it is new (second pass) or this correction pass
     /// changed its strength: the seeds it reaches migrate again.
     pub(crate) bulge_changed: Vec<bool>,
@@ -272,6 +274,7 @@ impl World {
             site_scratch: Vec::new(),
             bulge_sites: Vec::new(),
             affected: vec![false; bodies],
+            surfaced: vec![0; bodies],
             bulge_changed: Vec::new(),
             bulge_slots: Vec::new(),
             bulge_scratch: BulgeScratch::default(),
@@ -315,7 +318,14 @@ impl World {
             let h = self.dt / n as f64;
             let update = self.volume_active();
             for k in 0..n {
-                self.surface(update && k + 1 == n, self.solver.track, true, &mut m);
+                // the bulge update comes last: the step ends on the areas it put back
+                let bulges = update && k + 1 == n;
+                if k == 0 || bulges || !self.solver.reuse_surface {
+                    self.surface(bulges, self.solver.track, true, &mut m);
+                    self.surfaced.fill(k);
+                } else {
+                    self.surface_moving(k, h, &mut m);
+                }
                 self.integrate(h, &mut m);
             }
             let Some((i, cause)) = self.fault() else {
@@ -342,6 +352,31 @@ impl World {
         self.time += self.dt;
         self.finish_step(&mut m, start);
         self.metrics = m;
+    }
+
+    /// A substep after the step's surface update: the body primitives that may have come closer
+    /// to anything they can touch by more than `solver.cfl` of their visible radius since their
+    /// seeds last migrated (their closing speed, see `closing`, times the time since) migrate
+    /// again; the others keep their seeds, and their contact pieces are carried to where the
+    /// primitives are (see `contact`). A pile at rest migrates once a step instead of once a
+    /// substep; a seed first touched between two migrations of its primitive is at most that far
+    /// inside the other surface when it is found.
+    fn surface_moving(&mut self, k: u32, h: f64, m: &mut StepMetrics) {
+        self.neighbours(m);
+        let mut any = false;
+        for i in 0..self.bodies {
+            let approach = self.closing.speed[i] * h * (k - self.surfaced[i]) as f64;
+            self.affected[i] = approach > self.solver.cfl * 0.5 * self.prims.radius[i];
+            if self.affected[i] {
+                self.surfaced[i] = k;
+                any = true;
+            }
+        }
+        if any {
+            let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
+            self.migrate(pass, true, self.solver.track, true, m);
+            self.influence(m);
+        }
     }
 
     /// Lets the surface settle where the primitives are, without moving them or advancing time:
@@ -478,15 +513,15 @@ impl World {
     }
 
     fn choose_substeps(&mut self) -> u32 {
+        let h = self.dt;
+        self.closing.update(&self.prims, self.bodies, &self.obstacles, self.size, h);
         if let Some(n) = self.scene.substeps {
             return n;
         }
-        let h = self.dt;
         let mut v_max: f64 = 0.0;
         for i in 0..self.bodies {
             v_max = v_max.max(self.prims.vel[i].length());
         }
-        self.closing.update(&self.prims, self.bodies, &self.obstacles, self.size, h);
         let (kc, lambda) = (self.contact.stiffness, self.contact.damping);
         let mut rate2: f64 = 0.0;
         let mut damp: f64 = 0.0;

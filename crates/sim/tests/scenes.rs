@@ -164,7 +164,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x736e340457bc0c3d;
+const RAIN_250_PINNED: u64 = 0x2d9811059076c4c2;
 
 /// The state hash of an embedded scene after 120 steps (in volume mode `mode` where given), and
 /// the most bulges it had on the way.
@@ -213,22 +213,22 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0xd52e20b7728cbc25),
-    ("funnel-36-high", VolumeMode::Paper, 0x722c3a5bf21cfc6d),
-    ("clay", VolumeMode::Controlled, 0x3c527e510f89a1c6),
+    ("funnel-36-high", VolumeMode::Controlled, 0x5a8b96fa96ac10d1),
+    ("funnel-36-high", VolumeMode::Paper, 0x54f95863999503e0),
+    ("clay", VolumeMode::Controlled, 0x876b58eea41eb429),
 ];
 
 const PINNED: &[(&str, u64)] = &[
-    ("drop-blob", 0xfb2989685cc59fc7),
-    ("oil-water", 0xbdbcad888be948a0),
-    ("clay", 0xdaed9c9c52ae3c54),
-    ("funnel-4-low", 0x10596bbb139c7a6f),
-    ("funnel-4-medium", 0xe2c92128709d2fa5),
-    ("funnel-4-high", 0xbebdb00a93530081),
-    ("funnel-18-low", 0x547862cca56cf523),
-    ("funnel-18-medium", 0x685e068a6dd5ad1e),
-    ("funnel-18-high", 0xa9b430be38ef6334),
-    ("funnel-36-low", 0x61ff19171177e100),
-    ("funnel-36-medium", 0xe17bcfd6bb42ab8e),
-    ("funnel-36-high", 0xbbe443a889315063),
+    ("drop-blob", 0x72de220ef22c565f),
+    ("oil-water", 0xc876fe56fa16282c),
+    ("clay", 0x640a7b8393c47756),
+    ("funnel-4-low", 0x6fa424d2cb050e38),
+    ("funnel-4-medium", 0xa014ed0c4d2747d9),
+    ("funnel-4-high", 0x4a6005897ca218ea),
+    ("funnel-18-low", 0x4169856ca0267f9d),
+    ("funnel-18-medium", 0xd8c300b414c367ee),
+    ("funnel-18-high", 0xf6b1d3a5f919a192),
+    ("funnel-36-low", 0x09b539bfedf4ecee),
+    ("funnel-36-medium", 0xac18de0326822b8f),
+    ("funnel-36-high", 0xe3ddc2d6c4d5f9ef),
 ];

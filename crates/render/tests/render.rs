@@ -297,9 +297,10 @@ fn buffers_are_reused_between_frames() {
 fn overlays_show_seeds_and_the_field() {
     let Some(mut off) = offscreen("overlays") else { return };
     let scene = isoblob_sim::embedded::resolve("drop-blob").unwrap();
-    // Step until the blob presses on the floor, so that some seeds are squashed.
+    // Step until the blob presses on the floor, so that a few seeds are squashed (the first
+    // touch may squash a single seed, drawn under its neighbours' polygon edges).
     let mut w = world(&scene, 60);
-    while w.frame().metrics.squashed_seeds == 0 {
+    while w.frame().metrics.squashed_seeds < 3 {
         assert!(w.step_count() < 600, "the blob never touches the floor");
         w.step();
     }

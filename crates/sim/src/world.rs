@@ -4,11 +4,15 @@
 //! Each substep:
 //! 1. rebuilds the uniform grid and the neighbour lists, unless the lists built last still hold
 //!    every pair within reach (Verlet lists with a skin, see `grid::Neighbours`);
-//! 2. migrates every seed (in parallel, a few primitives per task) and sums the reactions of the
-//!    squashed seeds;
-//! 3. rebuilds the influence graph from the invalidation and fusion edges (objects);
-//! 4. adds gravity and cohesion, and integrates with symplectic Euler, sweeping each centre
-//!    against the obstacles so that none can tunnel.
+//! 2. migrates the seeds (in parallel, a few primitives per task), recording the contact pieces
+//!    of the squashed ones: every seed in the first substep and in the bulge update, in the
+//!    substeps between only the primitives that may have come near something new
+//!    (`surface_moving`);
+//! 3. rebuilds the influence graph from the invalidation and fusion edges (objects), where
+//!    seeds migrated;
+//! 4. evaluates the contact pieces where the primitives are (`contact`, eq. [6]), adds gravity
+//!    and cohesion, and integrates with symplectic Euler, sweeping each centre against the
+//!    obstacles so that none can tunnel.
 //!
 //! Volume preservation (see `volume`): the last substep of each step is a bulge update. Its
 //! first pass migrates every seed without bulges (remembering equilibrium distances and finding
@@ -324,7 +328,7 @@ impl World {
                     self.surface(bulges, self.solver.track, true, &mut m);
                     self.surfaced.fill(k);
                 } else {
-                    self.surface_moving(k, h, &mut m);
+                    self.surface_moving(k, k + 1 == n, h, &mut m);
                 }
                 self.integrate(h, &mut m);
             }
@@ -360,13 +364,18 @@ impl World {
     /// again; the others keep their seeds, and their contact pieces are carried to where the
     /// primitives are (see `contact`). A pile at rest migrates once a step instead of once a
     /// substep; a seed first touched between two migrations of its primitive is at most that far
-    /// inside the other surface when it is found.
-    fn surface_moving(&mut self, k: u32, h: f64, m: &mut StepMetrics) {
+    /// inside the other surface when it is found. In the `last` substep a primitive whose centre
+    /// moved more than a tenth of that since also migrates, so that the step's seeds, drawn
+    /// from where its centre ends, lie within about a unit of where they were found (a falling
+    /// blob's clamped seeds would be drawn past the floor otherwise).
+    fn surface_moving(&mut self, k: u32, last: bool, h: f64, m: &mut StepMetrics) {
         self.neighbours(m);
         let mut any = false;
         for i in 0..self.bodies {
             let approach = self.closing.speed[i] * h * (k - self.surfaced[i]) as f64;
-            self.affected[i] = approach > self.solver.cfl * 0.5 * self.prims.radius[i];
+            let limit = self.solver.cfl * 0.5 * self.prims.radius[i];
+            let moved = (self.prims.pos[i] - self.outs[i].contacts.at).length();
+            self.affected[i] = approach > limit || (last && moved > 0.1 * limit);
             if self.affected[i] {
                 self.surfaced[i] = k;
                 any = true;

@@ -68,6 +68,39 @@ fn a_pile_at_rest_reuses_its_neighbour_lists() {
     }
 }
 
+/// A pile at rest migrates its seeds once a step, not once a substep: the contact pieces are
+/// carried between (`contact`, `World::surface_moving`), and the result stays close to
+/// migrating in every substep: two copies of the pile, one step after one of them stops
+/// carrying, differ by a small fraction of a unit at any centre.
+#[test]
+fn a_pile_at_rest_migrates_once_a_step() {
+    let s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
+    let (mut a, mut b) = (world(&s), world(&s));
+    for _ in 0..600 {
+        a.step();
+        b.step();
+    }
+    let (mut passes, mut substeps) = (0u64, 0u64);
+    for _ in 0..100 {
+        let m = a.step();
+        passes += m.seed_migrations + m.seeds_kept;
+        substeps += m.substeps as u64;
+        b.step();
+    }
+    let per_step = passes as f64 / (100.0 * 36.0 * 60.0);
+    println!("{per_step} passes a step over {substeps} substeps");
+    assert!(substeps >= 250, "{substeps} substeps in 100 steps");
+    assert!(per_step <= 1.05, "{per_step} migration passes a step");
+    b.set_solver(SolverParams { reuse_surface: false, ..s.solver });
+    let (ma, mb) = (a.step().seed_migrations + a.frame().metrics.seeds_kept, b.step().seed_migrations + b.frame().metrics.seeds_kept);
+    assert!(mb >= 3 * ma, "migrating in every substep: {mb} seed updates against {ma}");
+    let (fa, fb) = (a.frame(), b.frame());
+    let dx = (0..36).map(|i| (fa.primitives.pos[i] - fb.primitives.pos[i]).length()).fold(0.0, f64::max);
+    let dv = (0..36).map(|i| (fa.primitives.vel[i] - fb.primitives.vel[i]).length()).fold(0.0, f64::max);
+    println!("carried against migrated in every substep: centres {dx:e}, velocities {dv:e}");
+    assert!(dx < 1e-3 && dv < 0.1, "centres {dx}, velocities {dv}");
+}
+
 /// Keeping rigid roots changes the cost, not the result: two copies of a pile, one step after
 /// one of them stops keeping (every seed migrates every substep), differ by less than 1e-5 of
 /// a radius at any seed, while the one that keeps skipped a good share of its seed updates.
@@ -219,16 +252,16 @@ const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
 ];
 
 const PINNED: &[(&str, u64)] = &[
-    ("drop-blob", 0x72de220ef22c565f),
-    ("oil-water", 0xc876fe56fa16282c),
-    ("clay", 0x640a7b8393c47756),
-    ("funnel-4-low", 0x6fa424d2cb050e38),
-    ("funnel-4-medium", 0xa014ed0c4d2747d9),
-    ("funnel-4-high", 0x4a6005897ca218ea),
-    ("funnel-18-low", 0x4169856ca0267f9d),
-    ("funnel-18-medium", 0xd8c300b414c367ee),
-    ("funnel-18-high", 0xf6b1d3a5f919a192),
-    ("funnel-36-low", 0x09b539bfedf4ecee),
-    ("funnel-36-medium", 0xac18de0326822b8f),
-    ("funnel-36-high", 0xe3ddc2d6c4d5f9ef),
+    ("drop-blob", 0xaf5f98a9fdf87160),
+    ("oil-water", 0xd15e2a7f6728e337),
+    ("clay", 0x8aa209933d321ebb),
+    ("funnel-4-low", 0x4bfe20e542602b98),
+    ("funnel-4-medium", 0x04a09402e1c22b3f),
+    ("funnel-4-high", 0xc87a33d3ce3a57f5),
+    ("funnel-18-low", 0x80e4f199de279ed5),
+    ("funnel-18-medium", 0x9e77d4c3569e938e),
+    ("funnel-18-high", 0x9a46981086e01f75),
+    ("funnel-36-low", 0x6dfb7af8509996ca),
+    ("funnel-36-medium", 0xcea234ebad48a18d),
+    ("funnel-36-high", 0x221754a7aa8249dd),
 ];

@@ -14,8 +14,9 @@
 //! with `x_B` the field-weighted centre of `B`'s members at the seed and `s` the rate at which the
 //! compression grows as the two surfaces approach: half the slope `|grad F_B|` for another
 //! object (the contact line `F_A = F_B` moves half as far as the primitive between two surfaces
-//! of about equal slope) and the own field's slope along the normal for an obstacle (a wall does
-//! not give way). Right after a migration `d` is exactly zero and the reaction has the very bits
+//! of about equal slope) and for an obstacle the own field's slope along the seed's axis over the
+//! cosine between the axis and the wall's normal (a wall does not give way, and the point where
+//! the axis meets it comes closer by the approach over that cosine). Right after a migration `d` is exactly zero and the reaction has the very bits
 //! of eq. [6] at the seed.
 
 use glam::DVec2;

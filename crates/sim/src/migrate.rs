@@ -104,7 +104,8 @@ fn is_alone(prims: &Primitives, nbrs: &[u32], i: usize) -> bool {
 
 /// `|dF_i/dt|` of primitive `i`'s own field (radius of influence `r`, strength `s`) at distance
 /// `t` from its centre: how fast the compression of a seed clamped by an obstacle grows as the
-/// primitive comes closer to it (times the cosine between the axis and the wall's normal).
+/// primitive comes closer to it, over the cosine between the axis and the wall's normal (the
+/// point where the axis meets the wall comes closer by the approach over that cosine).
 fn own_slope(t: f64, r: f64, s: f64) -> f64 {
     let (_, df) = crate::kernel::wyvill_dq(t * t / (r * r));
     -s * df * 2.0 * t / (r * r)
@@ -193,7 +194,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 let w = seed.t_eq.max(t) * dtheta;
                 let n = hit.normal;
                 load.add(n, -c * w);
-                out.contacts.pieces.push(ContactPiece::obstacle(n, w, -c, own_slope(t, r, 1.0) * -u.dot(n)));
+                out.contacts.pieces.push(ContactPiece::obstacle(n, w, -c, own_slope(t, r, 1.0) / (-u.dot(n)).max(0.1)));
             }
             continue;
         }
@@ -259,7 +260,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         if let Some(hit) = hit.filter(|_| clamped) {
             let n = hit.normal;
             load.add(n, -c_obstacle * w);
-            out.contacts.pieces.push(ContactPiece::obstacle(n, w, -c_obstacle, own_slope(m.t, r, prims.strength[i]) * -u.dot(n)));
+            out.contacts.pieces.push(ContactPiece::obstacle(n, w, -c_obstacle, own_slope(m.t, r, prims.strength[i]) / (-u.dot(n)).max(0.1)));
         }
         if s.contraction < 0.0 {
             for_each_contracting(prims, sectors.list(k, m.t), p, &mut out.weights, |b, weights| {

@@ -119,16 +119,19 @@ pub struct SolverParams {
     /// alone, and that nothing else reaches, keeps it instead of migrating (see `migrate`);
     /// false migrates every seed every substep.
     pub keep_rigid_roots: bool,
-    /// After the step's surface update (its first substep), a primitive migrates its seeds
-    /// again only when it may have come closer to something it can touch than `cfl` of its
-    /// visible radius; meanwhile its contact pieces are carried by their first-order change (see
-    /// `World::surface_moving`, `contact`). False migrates every seed in every substep.
+    /// Experimental, off by default: between the step's first substep and its bulge update
+    /// (the last), a primitive migrates its seeds again only when it may have come near
+    /// something it can touch, and its contact pieces are carried by their first-order change
+    /// meanwhile (see `World::surface_moving`, `contact`). About twice as fast in a pile at rest,
+    /// but a stiff undamped contact gains energy from it (the report's stiffness sweep grows
+    /// from `omega h` 0.74 a frame: the seeds that start touching between two migrations push
+    /// only from the next), so every seed migrates in every substep unless this is set.
     pub reuse_surface: bool,
 }
 
 impl Default for SolverParams {
     fn default() -> Self {
-        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true, reuse_surface: true }
+        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true, reuse_surface: false }
     }
 }
 

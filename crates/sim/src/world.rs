@@ -4,12 +4,11 @@
 //! Each substep:
 //! 1. rebuilds the uniform grid and the neighbour lists, unless the lists built last still hold
 //!    every pair within reach (Verlet lists with a skin, see `grid::Neighbours`);
-//! 2. migrates the seeds (in parallel, a few primitives per task), recording the contact pieces
-//!    of the squashed ones: every seed in the first substep and in the bulge update, in the
-//!    substeps between only the primitives that may have come near something new
-//!    (`surface_moving`);
-//! 3. rebuilds the influence graph from the invalidation and fusion edges (objects), where
-//!    seeds migrated;
+//! 2. migrates every seed (in parallel, a few primitives per task), recording the contact
+//!    pieces of the squashed ones (with the experimental `solver.reuse_surface`, only the
+//!    primitives that may have come near something new between the first substep and the bulge
+//!    update, see `surface_moving`);
+//! 3. rebuilds the influence graph from the invalidation and fusion edges (objects);
 //! 4. evaluates the contact pieces where the primitives are (`contact`, eq. [6]), adds gravity
 //!    and cohesion, and integrates with symplectic Euler, sweeping each centre against the
 //!    obstacles so that none can tunnel.
@@ -79,6 +78,12 @@ pub const DAMPED_BUDGET: f64 = 3.0;
 
 /// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
 pub const CLEARANCE: f64 = 0.05;
+
+/// The most compression a seed may gain unseen between two migrations of its primitive (a
+/// fiftieth of Iso): the approach a primitive may make between them is this over the steepest
+/// kernel slope, `0.01 R / MAX_SLOPE` (half a unit for R = 80), or a CFL fraction of its visible
+/// radius if that is less (see `surface_moving`).
+pub const UNSEEN_COMPRESSION: f64 = 0.01;
 
 /// Options that are not part of a scene.
 #[derive(Clone, Copy, Debug, Default)]
@@ -358,22 +363,21 @@ impl World {
         self.metrics = m;
     }
 
-    /// A substep after the step's surface update: the body primitives that may have come closer
-    /// to anything they can touch by more than `solver.cfl` of their visible radius since their
-    /// seeds last migrated (their closing speed, see `closing`, times the time since) migrate
-    /// again; the others keep their seeds, and their contact pieces are carried to where the
-    /// primitives are (see `contact`). A pile at rest migrates once a step instead of once a
-    /// substep; a seed first touched between two migrations of its primitive is at most that far
-    /// inside the other surface when it is found. In the `last` substep a primitive whose centre
-    /// moved more than a tenth of that since also migrates, so that the step's seeds, drawn
-    /// from where its centre ends, lie within about a unit of where they were found (a falling
-    /// blob's clamped seeds would be drawn past the floor otherwise).
+    /// With the experimental `solver.reuse_surface`, a substep between the step's first and its
+    /// bulge update: the body primitives that may have come closer to anything they can touch
+    /// than the unseen approach allowed (`UNSEEN_COMPRESSION`) since their seeds last migrated
+    /// (their closing speed, see `closing`, times the time since) migrate again; the others keep
+    /// their seeds, and their contact pieces are carried to where the primitives are (see
+    /// `contact`). In the `last` substep a primitive whose centre moved more than a tenth of
+    /// that since also migrates, so that the step's seeds, drawn from where its centre ends, lie
+    /// near where they were found (a falling blob's clamped seeds would be drawn past the floor
+    /// otherwise).
     fn surface_moving(&mut self, k: u32, last: bool, h: f64, m: &mut StepMetrics) {
         self.neighbours(m);
         let mut any = false;
         for i in 0..self.bodies {
             let approach = self.closing.speed[i] * h * (k - self.surfaced[i]) as f64;
-            let limit = self.solver.cfl * 0.5 * self.prims.radius[i];
+            let limit = (self.solver.cfl * 0.5 * self.prims.radius[i]).min(UNSEEN_COMPRESSION * self.prims.radius[i] / MAX_SLOPE);
             let moved = (self.prims.pos[i] - self.outs[i].contacts.at).length();
             self.affected[i] = approach > limit || (last && moved > 0.1 * limit);
             if self.affected[i] {
@@ -396,6 +400,8 @@ impl World {
         let mut m = StepMetrics { step: self.step, ..Default::default() };
         self.advance_fades();
         self.surface(self.volume_active(), 0.0, false, &mut m);
+        // the frame's contact forces, as the next substep would start with
+        self.contact_forces();
         self.finish_step(&mut m, start);
         self.metrics = m;
         &self.metrics
@@ -854,8 +860,8 @@ impl World {
         m.phase_ms.influence += ms(t);
     }
 
-    fn integrate(&mut self, h: f64, m: &mut StepMetrics) {
-        let t = Instant::now();
+    /// Evaluates every body primitive's contact pieces where the primitives are (eq. [6]).
+    fn contact_forces(&mut self) {
         let (prims, kc, lambda) = (&self.prims, self.contact.stiffness, self.contact.damping);
         self.pool.install(|| {
             self.outs.par_iter_mut().enumerate().for_each(|(i, o)| {
@@ -863,6 +869,11 @@ impl World {
                 o.force = o.contacts.evaluate(prims, i, kc, lambda, &mut o.reactions);
             })
         });
+    }
+
+    fn integrate(&mut self, h: f64, m: &mut StepMetrics) {
+        let t = Instant::now();
+        self.contact_forces();
         for i in 0..self.bodies {
             self.forces[i] = self.outs[i].force;
         }

@@ -12,7 +12,6 @@ use crate::kernel::ISO;
 use crate::material::BlendTable;
 use crate::obstacle::Obstacles;
 use crate::root::{migrate_with, Ending, Method};
-use crate::scene::ContactParams;
 use crate::grid::{within_reach, Neighbours};
 use crate::state::{flags, Primitives, Seed, NONE};
 
@@ -50,7 +49,6 @@ pub struct Ctx<'a> {
     pub axes: &'a [DVec2],
     pub obstacles: &'a Obstacles,
     pub blend: &'a BlendTable,
-    pub contact: ContactParams,
     pub tolerance: f64,
     pub method: Method,
     /// `solver.track` in a step, 0 elsewhere.

@@ -529,7 +529,11 @@ impl World {
 
     fn choose_substeps(&mut self) -> u32 {
         let h = self.dt;
-        self.closing.update(&self.prims, self.bodies, &self.obstacles, self.size, h);
+        // the closing speeds set the stiffness bound, and with `reuse_surface` which primitives
+        // migrate between the step's first substep and its last
+        if self.scene.substeps.is_none() || self.solver.reuse_surface {
+            self.closing.update(&self.prims, self.bodies, &self.obstacles, self.size, h);
+        }
         if let Some(n) = self.scene.substeps {
             return n;
         }
@@ -595,7 +599,6 @@ impl World {
             axes: &self.axes,
             obstacles: &self.obstacles,
             blend: &self.blend,
-            contact: self.contact,
             tolerance: self.solver.tolerance,
             method: self.solver.root,
             track,

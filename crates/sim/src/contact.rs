@@ -6,8 +6,9 @@
 //! compression, `N` the contact normal, `w` the seed's arc and `v_n` the approach speed. The
 //! migration records one piece per such contact; the reaction is evaluated from the piece in
 //! every substep, with the velocities of that substep. In a substep where the seeds were not
-//! migrated again (see `World::step`), the compression is carried to where the primitives are by
-//! its first-order change:
+//! migrated again (only with the experimental `solver.reuse_surface`, see
+//! `World::surface_moving`), the compression is carried to where the primitives are by its
+//! first-order change:
 //!
 //! `-c = -c_0 - s (d . N)`, `d = (x_i - x_i0) - (x_B - x_B0)`,
 //!
@@ -16,8 +17,8 @@
 //! object (the contact line `F_A = F_B` moves half as far as the primitive between two surfaces
 //! of about equal slope) and for an obstacle the own field's slope along the seed's axis over the
 //! cosine between the axis and the wall's normal (a wall does not give way, and the point where
-//! the axis meets it comes closer by the approach over that cosine). Right after a migration `d` is exactly zero and the reaction has the very bits
-//! of eq. [6] at the seed.
+//! the axis meets it comes closer by the approach over that cosine). Right after a migration `d`
+//! is exactly zero and the reaction has the very bits of eq. [6] at the seed.
 
 use glam::DVec2;
 

@@ -251,8 +251,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         if !valid || c >= 0.0 {
             continue;
         }
-        // Reaction of a squashed seed (eq. [6]): R = k_c (-c) (1 - lambda v_n) N w, w the arc
-        // length of its equilibrium position (with the squashed arc, a seed pressed to its
+        // Contact pieces of a squashed seed, for its reaction (eq. [6], evaluated in `contact`):
+        // R = k_c (-c) (1 - lambda v_n) N w, w the arc length of its equilibrium position (with the squashed arc, a seed pressed to its
         // centre would stop pushing just when it should push hardest)
         let w = seed.t_eq.max(m.t) * dtheta;
         if let Some(hit) = hit.filter(|_| clamped) {

@@ -68,20 +68,26 @@ fn a_pile_at_rest_reuses_its_neighbour_lists() {
     }
 }
 
+/// Two copies of the same world after `steps` steps.
+fn twins(s: &isoblob_sim::Scene, steps: usize) -> (World, World) {
+    let (mut a, mut b) = (world(s), world(s));
+    for _ in 0..steps {
+        a.step();
+        b.step();
+    }
+    (a, b)
+}
+
 /// With `solver.reuse_surface` (experimental, off by default), a pile at rest migrates its
 /// seeds in fewer substeps: the contact pieces are carried between (`contact`,
-/// `World::surface_moving`), and the result stays close to
-/// migrating in every substep: two copies of the pile, one step after one of them stops
-/// carrying, differ by a small fraction of a unit at any centre.
+/// `World::surface_moving`), and the result stays close to migrating in every substep: two
+/// copies of the pile, one step after one of them stops carrying, differ by a small fraction of
+/// a unit at any centre.
 #[test]
 fn reuse_surface_migrates_a_resting_pile_less_often() {
     let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
     s.solver.reuse_surface = true;
-    let (mut a, mut b) = (world(&s), world(&s));
-    for _ in 0..600 {
-        a.step();
-        b.step();
-    }
+    let (mut a, mut b) = twins(&s, 600);
     let (mut passes, mut substeps) = (0u64, 0u64);
     for _ in 0..100 {
         let m = a.step();
@@ -111,11 +117,7 @@ fn keeping_rigid_roots_moves_no_seed() {
     for mode in [VolumeMode::Off, VolumeMode::Controlled] {
         let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
         s.volume.mode = mode;
-        let (mut a, mut b) = (world(&s), world(&s));
-        for _ in 0..300 {
-            a.step();
-            b.step();
-        }
+        let (mut a, mut b) = twins(&s, 300);
         assert_eq!(a.state_hash(), b.state_hash());
         b.set_solver(SolverParams { keep_rigid_roots: false, ..s.solver });
         let kept = a.step().seeds_kept;

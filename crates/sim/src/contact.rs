@@ -69,6 +69,9 @@ pub struct Pieces {
     pub shares: Vec<(u32, f64)>,
     /// The primitive's centre at the migration, `x_i0`.
     pub at: DVec2,
+    /// Whether no primitive has moved since the pieces were recorded (from `clear` to the first
+    /// `evaluate`): every pressing centre is then where it was recorded, and `evaluate` skips it.
+    fresh: bool,
 }
 
 impl Pieces {
@@ -76,17 +79,31 @@ impl Pieces {
         self.pieces.clear();
         self.shares.clear();
         self.at = at;
+        self.fresh = true;
     }
 
-    /// The field-weighted centre and velocity of the members of a piece, `(sum F_j x_j, sum
-    /// F_j v_j) / F_B`, where the primitives are now.
-    fn pressing(&self, prims: &Primitives, p: &ContactPiece) -> (DVec2, DVec2) {
-        let (mut pos, mut vel) = (DVec2::ZERO, DVec2::ZERO);
-        for &(j, fj) in &self.shares[p.shares.0 as usize..p.shares.1 as usize] {
+    /// The members of a piece, `(j, F_j)`.
+    fn members(&self, p: &ContactPiece) -> &[(u32, f64)] {
+        &self.shares[p.shares.0 as usize..p.shares.1 as usize]
+    }
+
+    /// The field-weighted centre of the members of a piece, `sum F_j x_j / F_B`, where the
+    /// primitives are now.
+    fn pressing_centre(&self, prims: &Primitives, p: &ContactPiece) -> DVec2 {
+        let mut pos = DVec2::ZERO;
+        for &(j, fj) in self.members(p) {
             pos += prims.pos[j as usize] * fj;
+        }
+        pos / p.field
+    }
+
+    /// The field-weighted velocity of the members of a piece, `sum F_j v_j / F_B`.
+    fn pressing_velocity(&self, prims: &Primitives, p: &ContactPiece) -> DVec2 {
+        let mut vel = DVec2::ZERO;
+        for &(j, fj) in self.members(p) {
             vel += prims.vel[j as usize] * fj;
         }
-        (pos / p.field, vel / p.field)
+        vel / p.field
     }
 
     /// Records a piece against object `object` whose members in reach of the seed are `members`
@@ -96,25 +113,27 @@ impl Pieces {
         let start = self.shares.len() as u32;
         self.shares.extend(members);
         let mut p = ContactPiece { with: Touching::Object(object), normal, arc, compression, slope, shares: (start, self.shares.len() as u32), field, centre: DVec2::ZERO, force: DVec2::ZERO };
-        p.centre = self.pressing(prims, &p).0;
+        p.centre = self.pressing_centre(prims, &p);
         self.pieces.push(p);
     }
 
     /// Evaluates every piece of primitive `i` where the primitives are now: returns the sum of
     /// the reactions on `i` and pushes the equal and opposite ones, shared among each pressing
-    /// object's members in proportion to their field at the seed, onto `reactions`.
+    /// object's members in proportion to their field at the seed, onto `reactions`. Right after
+    /// the pieces were recorded the pressing centres are where they were (`fresh`), and only the
+    /// members' velocities are summed.
     pub fn evaluate(&mut self, prims: &Primitives, i: usize, stiffness: f64, damping: f64, reactions: &mut Vec<(u32, DVec2)>) -> DVec2 {
         let (x, v) = (prims.pos[i], prims.vel[i]);
         let moved = x - self.at;
+        let fresh = std::mem::replace(&mut self.fresh, false);
         let mut total = DVec2::ZERO;
         for k in 0..self.pieces.len() {
             let p = self.pieces[k];
             let (d, v_b) = match p.with {
                 Touching::Obstacle => (moved, DVec2::ZERO),
-                Touching::Object(_) => {
-                    let (centre, vel) = self.pressing(prims, &p);
-                    (moved - (centre - p.centre), vel)
-                }
+                // the centre has not moved: `centre - p.centre` would be exactly zero
+                Touching::Object(_) if fresh => (moved, self.pressing_velocity(prims, &p)),
+                Touching::Object(_) => (moved - (self.pressing_centre(prims, &p) - p.centre), self.pressing_velocity(prims, &p)),
             };
             let compression = (p.compression - p.slope * d.dot(p.normal)).max(0.0);
             let mag = p.arc * compression * stiffness * (1.0 - damping * (v - v_b).dot(p.normal)).max(0.0);
@@ -122,7 +141,7 @@ impl Pieces {
             self.pieces[k].force = force;
             total += force;
             if let Touching::Object(_) = p.with {
-                for &(j, fj) in &self.shares[p.shares.0 as usize..p.shares.1 as usize] {
+                for &(j, fj) in self.members(&p) {
                     if fj > 0.0 {
                         reactions.push((j, -force * (fj / p.field)));
                     }

@@ -119,6 +119,9 @@ pub fn own_terms_only(near: &[Near], p: DVec2) -> bool {
     true
 }
 
+/// `for_each_contracting`'s weight of a member whose disc does not hold the point.
+pub const OUT_OF_REACH: f64 = -1.0;
+
 /// One object that contracts a seed at `P`: its blended field there, the field's gradient, its
 /// field-weighted velocity, its strongest primitive, and its members in the neighbour list.
 #[derive(Clone, Copy, Debug)]
@@ -133,7 +136,8 @@ pub struct Contracting<'a> {
 
 /// Calls `f` for each object other than `i`'s whose field exceeds `Iso` at `p`, over gathered
 /// neighbours (all of `i`'s, or a list keeping every one that reaches `p`; see `seed_sample`),
-/// with each member's field `F_j(p)` (in `weights`, a reused buffer; 0 where it does not reach).
+/// with each member's field `F_j(p)` (in `weights`, a reused buffer; `OUT_OF_REACH` where it does
+/// not reach, so that a member in reach with a field of 0 can be told from one out of reach).
 /// `prims` gives the neighbours' velocities.
 pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, weights: &mut Vec<f64>, mut f: impl FnMut(Contracting<'a>, &[f64])) {
     let mut k = 0;
@@ -148,7 +152,7 @@ pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, 
                 let d = p - n.pos;
                 let q = d.length_squared() * n.inv_r2;
                 if q >= 1.0 {
-                    weights.push(0.0);
+                    weights.push(OUT_OF_REACH);
                     continue; // the kernel is exactly zero there
                 }
                 let (fj, gj) = field_and_gradient_q(d, q, n.inv_r2, n.strength);

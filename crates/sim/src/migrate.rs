@@ -6,7 +6,7 @@
 use glam::DVec2;
 
 use crate::contact::{ContactPiece, Pieces};
-use crate::field::{for_each_contracting, own_terms_only, seed_sample};
+use crate::field::{for_each_contracting, own_terms_only, seed_sample, OUT_OF_REACH};
 use crate::sector::Sectors;
 use crate::kernel::ISO;
 use crate::material::BlendTable;
@@ -269,7 +269,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 let n = -b.gradient / gl;
                 let cb = b.field - ISO;
                 load.add(n, w * cb);
-                let members = b.members.iter().zip(weights).filter(|(m, _)| (p - m.pos).length_squared() * m.inv_r2 < 1.0).map(|(m, &fj)| (m.j, fj));
+                let members = b.members.iter().zip(weights).filter(|&(_, &fj)| fj != OUT_OF_REACH).map(|(m, &fj)| (m.j, fj));
                 out.contacts.push_object(prims, b.object, n, w, cb, 0.5 * gl, b.field, members);
                 if ctx.fusion {
                     let rule = ctx.blend.rule(prims.material[i], prims.material[b.strongest as usize]);

@@ -176,6 +176,10 @@ mod tests {
         let f0 = pieces.evaluate(&prims, 0, 2000.0, 0.0, &mut reactions);
         assert_eq!(f0, DVec2::new(-2.0 * 0.1 * 2000.0, 0.0), "right after the migration: eq. [6] itself");
         assert_eq!(reactions, vec![(1, -f0)]);
+        // evaluated again where nothing moved, by the full path (the first skipped the pressing
+        // centre): the very bits
+        reactions.clear();
+        assert_eq!(pieces.evaluate(&prims, 0, 2000.0, 0.0, &mut reactions).to_array().map(f64::to_bits), f0.to_array().map(f64::to_bits));
         // 1 comes 3 units closer: -c grows by s * 3
         prims.pos[1].x -= 3.0;
         reactions.clear();

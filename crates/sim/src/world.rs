@@ -161,7 +161,7 @@ pub struct World {
     pub(crate) bulge_scratch: BulgeScratch,
     pub(crate) id_scratch: IdScratch,
     /// `rebuild_objects`' order of primitives.
-    pub(crate) object_order: Vec<u32>,
+    pub(crate) object_order: Vec<u64>,
     /// Contact pieces of the last substep by (object, what it touches, piece), for the frame.
     pub(crate) contact_scratch: Vec<(u32, Touching, u32, DVec2, f64)>,
     pub(crate) area_scratch: Boundaries,
@@ -926,13 +926,12 @@ impl World {
     fn rebuild_objects(&mut self) {
         let order = &mut self.object_order;
         order.clear();
-        order.extend(0..self.prims.len() as u32);
-        let object = &self.prims.object;
-        // (object, index) is unique: the unstable sort orders as a stable one would, in place
-        order.sort_unstable_by_key(|&i| (object[i as usize], i));
+        // (object, index) packed in one key, unique: the unstable sort orders as a stable one would
+        order.extend(self.prims.object.iter().enumerate().map(|(i, &o)| (o as u64) << 32 | i as u64));
+        order.sort_unstable();
         let mut count = 0;
-        for &i in order.iter() {
-            let i = i as usize;
+        for &key in order.iter() {
+            let i = (key & 0xffff_ffff) as usize;
             let id = self.prims.object[i];
             if count == 0 || self.objects[count - 1].id != id {
                 let fresh = ObjectInfo {

@@ -47,8 +47,8 @@ impl UnionFind {
 pub struct IdScratch {
     /// Each primitive's component root.
     root: Vec<u32>,
-    /// `(root, old id)` of every primitive, sorted: the votes.
-    votes: Vec<(u32, u32)>,
+    /// `(root, old id)` of every primitive, packed as `root << 32 | old id`, sorted: the votes.
+    votes: Vec<u64>,
     /// Per component: `(root, size, first vote, end of votes)`, by ascending root.
     comps: Vec<(u32, u32, u32, u32)>,
     /// Each vote run as `(old id, count)`, grouped by component.
@@ -70,21 +70,23 @@ pub fn assign_object_ids(uf: &mut UnionFind, object: &mut [u32], next_id: &mut u
     for (i, &old) in object.iter().enumerate() {
         let root = uf.find(i as u32);
         x.root.push(root);
-        x.votes.push((root, old));
+        x.votes.push((root as u64) << 32 | old as u64);
     }
+    // (root, old id) packed in one key
     x.votes.sort_unstable();
     // components by ascending root, each with its votes by ascending old id
     x.comps.clear();
     x.runs.clear();
     let mut k = 0;
     while k < x.votes.len() {
-        let root = x.votes[k].0;
+        let root = (x.votes[k] >> 32) as u32;
         let first = x.runs.len() as u32;
         let mut size = 0;
-        while k < x.votes.len() && x.votes[k].0 == root {
-            let id = x.votes[k].1;
+        while k < x.votes.len() && (x.votes[k] >> 32) as u32 == root {
+            let vote = x.votes[k];
+            let id = vote as u32;
             let mut count = 0;
-            while k < x.votes.len() && x.votes[k] == (root, id) {
+            while k < x.votes.len() && x.votes[k] == vote {
                 count += 1;
                 k += 1;
             }

@@ -72,7 +72,6 @@ pub fn assign_object_ids(uf: &mut UnionFind, object: &mut [u32], next_id: &mut u
         x.root.push(root);
         x.votes.push((root as u64) << 32 | old as u64);
     }
-    // (root, old id) packed in one key
     x.votes.sort_unstable();
     // components by ascending root, each with its votes by ascending old id
     x.comps.clear();

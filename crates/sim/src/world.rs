@@ -931,8 +931,7 @@ impl World {
         order.sort_unstable();
         let mut count = 0;
         for &key in order.iter() {
-            let i = (key & 0xffff_ffff) as usize;
-            let id = self.prims.object[i];
+            let (id, i) = ((key >> 32) as u32, (key & 0xffff_ffff) as usize);
             if count == 0 || self.objects[count - 1].id != id {
                 let fresh = ObjectInfo {
                     id,

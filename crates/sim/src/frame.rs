@@ -86,6 +86,22 @@ pub struct StepMetrics {
     pub area_error_max: f64,
     /// What the step guard caught, if anything (see `guard`).
     pub guard: Option<crate::guard::GuardEvent>,
+    /// The substeps each stability bound asked for (all 0 where the scene fixes the count).
+    pub bounds: SubstepBounds,
+}
+
+/// The substep counts of the bounds `World` takes the largest of (capped by
+/// `solver.max_substeps`; a step the guard retries takes more).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SubstepBounds {
+    /// `h omega <= solver.omega_h`, `omega^2` the largest contact (Hunt-Crossley: times `1 + lambda
+    /// v` at the closing speed `v`), cohesion and core stiffness over mass.
+    pub stiffness: u32,
+    /// `(h omega)^2 + 2 h gamma` within `DAMPED_BUDGET`, `gamma` the largest contact load and
+    /// cohesion damping over mass.
+    pub damping: u32,
+    /// No primitive moves more than `solver.cfl` of half its radius of influence in a substep.
+    pub cfl: u32,
 }
 
 /// Everything a step produced, borrowed from the world.

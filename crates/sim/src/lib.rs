@@ -30,7 +30,7 @@ pub mod state_file;
 pub mod volume;
 pub mod world;
 
-pub use frame::{Contact, Frame, ObjectInfo, PhaseTimes, StepMetrics};
+pub use frame::{Contact, Frame, ObjectInfo, PhaseTimes, StepMetrics, SubstepBounds};
 pub use kernel::ISO;
 pub use material::{Blend, Material};
 pub use contact::Touching;

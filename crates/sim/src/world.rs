@@ -57,7 +57,7 @@ use rayon::prelude::*;
 use crate::boundary::Boundaries;
 use crate::closing::ClosingSpeeds;
 use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
-use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics};
+use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics, SubstepBounds};
 use crate::grid::{within_reach, Grid, Neighbours, SKIN};
 use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
 use crate::influence::{assign_object_ids, IdScratch, UnionFind};
@@ -316,7 +316,7 @@ impl World {
     fn step_in_pool(&mut self) {
         let start = Instant::now();
         self.advance_fades();
-        let mut n = self.choose_substeps();
+        let (mut n, bounds) = self.choose_substeps();
         let mut snapshot = std::mem::take(&mut self.snapshot);
         self.take_snapshot(&mut snapshot);
         let mut event: Option<GuardEvent> = None;
@@ -356,6 +356,7 @@ impl World {
         }
         self.snapshot = snapshot;
         m.substeps = n;
+        m.bounds = bounds;
         m.guard = event;
         self.step += 1;
         self.time += self.dt;
@@ -527,7 +528,8 @@ impl World {
         true
     }
 
-    fn choose_substeps(&mut self) -> u32 {
+    /// The step's substeps, and what each bound asked for.
+    fn choose_substeps(&mut self) -> (u32, SubstepBounds) {
         let h = self.dt;
         // the closing speeds set the stiffness bound, and with `reuse_surface` which primitives
         // migrate between the step's first substep and its last
@@ -535,7 +537,7 @@ impl World {
             self.closing.update(&self.prims, self.bodies, &self.obstacles, self.size, h);
         }
         if let Some(n) = self.scene.substeps {
-            return n;
+            return (n, SubstepBounds::default());
         }
         let mut v_max: f64 = 0.0;
         for i in 0..self.bodies {
@@ -566,7 +568,9 @@ impl World {
         let n_damp = ((hg + (hg * hg + DAMPED_BUDGET * hw2).sqrt()) / DAMPED_BUDGET).ceil();
         let n_cfl = if r_min.is_finite() { (h * v_max / (self.solver.cfl * r_min)).ceil() } else { 1.0 };
         let n = n_stiff.max(n_damp).max(n_cfl).max(1.0);
-        (n.min(self.solver.max_substeps as f64)) as u32
+        // (an `as` cast saturates: a non-finite bound asks for u32::MAX, and the cap takes it)
+        let bounds = SubstepBounds { stiffness: n_stiff as u32, damping: n_damp as u32, cfl: n_cfl as u32 };
+        ((n.min(self.solver.max_substeps as f64)) as u32, bounds)
     }
 
     fn neighbours(&mut self, m: &mut StepMetrics) {

@@ -226,3 +226,40 @@ fn a_stack_under_a_1000_times_heavier_blob_keeps_its_order() {
         assert!(bottom > 2.0, "{ratio}:1: the bottom blob is crushed to {bottom}");
     }
 }
+
+#[test]
+fn the_substeps_are_the_largest_stability_bound() {
+    // a lone blob in free fall, far from the walls: nothing can touch it within the step, so
+    // the stiffness bound is the resting contact's, ceil(h sqrt(4 MAX_SLOPE k_c / m) / omega_h)
+    let s = boxed(free_scene(vec![material("water", Blend::Always)], vec![blob(350.0, 600.0, 0.0, 0.0, "water")]));
+    let mut w = world(&s);
+    let m = *w.step();
+    let mass = w.frame().primitives.mass[0];
+    let omega = (4.0 * isoblob_sim::kernel::MAX_SLOPE * s.contact.stiffness / mass).sqrt();
+    let expected = (s.dt * omega / s.solver.omega_h).ceil() as u32;
+    assert!(expected >= 2, "the test needs a bound above 1: {expected}");
+    assert_eq!(m.bounds.stiffness, expected, "{m:?}");
+    // no load: the damping bound is the stiffness bound's share of the budget, below it
+    assert!(m.bounds.damping <= m.bounds.stiffness, "{:?}", m.bounds);
+    assert_eq!(m.substeps, m.bounds.stiffness.max(m.bounds.damping).max(m.bounds.cfl).max(1));
+    let free_fall = m.bounds.damping;
+    // a funnel filling up: every step takes the largest bound (capped), and the contact load
+    // of the pile raises the damping bound above the free fall's
+    let mut w = embedded_world("funnel-18-high");
+    let cap = w.scene().solver.max_substeps;
+    let mut damping_max = 0;
+    for _ in 0..240 {
+        let m = *w.step();
+        if m.guard.is_none() {
+            assert_eq!(m.substeps, m.bounds.stiffness.max(m.bounds.damping).max(m.bounds.cfl).max(1).min(cap), "step {}: {m:?}", m.step);
+        }
+        damping_max = damping_max.max(m.bounds.damping);
+    }
+    assert!(damping_max > free_fall, "the pile's load never raised the damping bound above the free fall's {free_fall}: {damping_max}");
+    // a scene that fixes its substeps reports no bounds
+    let mut fixed = s.clone();
+    fixed.substeps = Some(3);
+    let mut w = world(&fixed);
+    let m = *w.step();
+    assert_eq!((m.substeps, m.bounds), (3, isoblob_sim::SubstepBounds::default()));
+}

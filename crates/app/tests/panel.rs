@@ -190,3 +190,17 @@ fn a_material_dragged_into_the_box_spawns_there() {
     assert_eq!(f.materials[f.primitives.material[1] as usize].name, "oil");
     assert!((f.primitives.pos[1] - goal).length() < 30.0, "at {}", f.primitives.pos[1]);
 }
+
+#[test]
+fn the_statistics_show_what_each_stability_bound_asked() {
+    let mut h = harness("drop-blob");
+    h.run_steps(5);
+    h.get_by_label("Pause").click();
+    h.run_steps(2);
+    // paused, the readout shows the last step's figures
+    let b = h.state().app.world().frame().metrics.bounds;
+    assert!(b.stiffness >= 2, "drop-blob's contact stiffness asks for substeps: {b:?}");
+    let text = format!("stiffness {}, damping {}, CFL {}", b.stiffness, b.damping, b.cfl);
+    assert!(h.query_by_label(&text).is_some(), "no {text:?} in the statistics");
+    assert!(h.query_by_label("substeps asked").is_some());
+}

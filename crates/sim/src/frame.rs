@@ -100,7 +100,8 @@ pub struct SubstepBounds {
     /// `(h omega)^2 + 2 h gamma` within `DAMPED_BUDGET`, `gamma` the largest contact load and
     /// cohesion damping over mass.
     pub damping: u32,
-    /// No primitive moves more than `solver.cfl` of half its radius of influence in a substep.
+    /// The fastest primitive moves at most `solver.cfl` times the smallest half radius of
+    /// influence in a substep.
     pub cfl: u32,
 }
 

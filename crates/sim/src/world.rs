@@ -568,7 +568,7 @@ impl World {
         let n_damp = ((hg + (hg * hg + DAMPED_BUDGET * hw2).sqrt()) / DAMPED_BUDGET).ceil();
         let n_cfl = if r_min.is_finite() { (h * v_max / (self.solver.cfl * r_min)).ceil() } else { 1.0 };
         let n = n_stiff.max(n_damp).max(n_cfl).max(1.0);
-        // (an `as` cast saturates: a non-finite bound asks for u32::MAX, and the cap takes it)
+        // (`as` saturates: an infinite bound reads u32::MAX, and the cap above takes it)
         let bounds = SubstepBounds { stiffness: n_stiff as u32, damping: n_damp as u32, cfl: n_cfl as u32 };
         ((n.min(self.solver.max_substeps as f64)) as u32, bounds)
     }

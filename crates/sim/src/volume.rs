@@ -33,6 +33,10 @@ pub const MAX_RUNS_PER_PRIMITIVE: usize = 4;
 /// Most correction passes of `controlled` mode in one bulge update (each re-migrates only the
 /// seeds that a bulge whose strength changed reaches).
 pub const MAX_CORRECTIONS: usize = 4;
+/// The fraction of its Newton or secant step a correction after the first takes (not after a
+/// backtrack). Measured with merged sites (`MERGE_ANGLE`) on `funnel-36-high`, the worst single
+/// step in 1,200 (a collision at step 71): 1.0, 0.7, 0.5 give 2.11%, 1.46%, 2.17%.
+pub const CORRECTION_RELAX: f64 = 0.7;
 /// Largest strength of one bulge.
 pub const MAX_STRENGTH: f64 = 3.0;
 /// Largest controller gain.
@@ -58,9 +62,26 @@ pub struct Site {
     pub fan: f64,
 }
 
+/// In `controlled` mode, two sites of one primitive at most this angle apart (radians), on one
+/// free arc between two of its squashed runs, become one bulge (see `find_sites`). A bulge of
+/// radius `reach R` placed at `placement t0` reaches the surface over about 120 degrees on
+/// either side of its axis, so two bulges a few seeds apart overlap almost wholly: where a blob
+/// touches several others, the free arc between two runs carried two bulges where one does.
+/// Measured (session 10, with `CORRECTION_RELAX`): `funnel-36-high` steps 300-600, 262 -> 182
+/// bulges, area error 0.15% -> 0.16% mean, 0.2% at most in both; 200 steps, 2.278 -> 2.138 G
+/// instructions; the landing `rain-1000` pile, 2 steps from step 150, 2,617-2,723 -> 1,653-1,705
+/// bulges and 4.354 -> 3.834 G.
+pub const MERGE_ANGLE: f64 = 0.2 * std::f64::consts::TAU;
+
 /// Appends the sites of body primitive `parent` (visible radius `r`) from its seeds after the
-/// first pass. `scratch` is reused.
-pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, out: &mut Vec<Site>, scratch: &mut Vec<(f64, f64, usize, usize)>) {
+/// first pass. With `merge`, a site on the same free arc as one of the primitive's earlier sites
+/// (those of larger runs come first), at most `MERGE_ANGLE` from it, is folded into the nearest
+/// such, which keeps its seed (next to the larger run) and takes both losses: the losses the
+/// controller sees are unchanged, and the two ends of one run, across it, never merge. (A
+/// merged bulge in the middle of the arc instead let the middle blob of the 1000:1 stack test
+/// squeeze past the heavy one: next to the larger contact it props that contact up, as the
+/// paper's bulge there does.) `scratch` is reused.
+pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, merge: bool, out: &mut Vec<Site>, scratch: &mut Vec<(f64, f64, usize, usize)>) {
     let n = seeds.len();
     let dtheta = std::f64::consts::TAU / n as f64;
     let squashed = |k: usize| seeds[k].valid() && seeds[k].squashed();
@@ -83,12 +104,35 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, out: &mut Vec<Site>, scra
     // (loss, first seed) is unique: the unstable sort orders as a stable one would, in place
     scratch.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)));
     scratch.truncate(MAX_RUNS_PER_PRIMITIVE);
+    let first = out.len();
+    // the most seeds two merged sites lie apart (a hair over, so that a whole number is exact)
+    let within = (MERGE_ANGLE / dtheta + 1e-9).floor() as usize;
     for &(fan, d, k, len) in scratch.iter() {
         for side in [(k + n - 1) % n, (k + len) % n] {
             let s = &seeds[side];
-            if s.valid() && !s.squashed() && s.t0 > 0.0 {
-                out.push(Site { parent, k: side as u32, t0: s.t0, d: 0.5 * d, fan: 0.5 * fan });
+            if !(s.valid() && !s.squashed() && s.t0 > 0.0) {
+                continue;
             }
+            let site = Site { parent, k: side as u32, t0: s.t0, d: 0.5 * d, fan: 0.5 * fan };
+            // the nearest earlier site on the same free arc (every seed between them valid and
+            // unsquashed), at most `within` seeds away
+            let free = |k: usize| seeds[k].valid() && !seeds[k].squashed();
+            let mut near: Option<(usize, usize)> = None;
+            for (x, o) in out[first..].iter().enumerate() {
+                let (ahead, back) = ((o.k as usize + n - side) % n, (side + n - o.k as usize) % n);
+                let (gap, from) = if ahead <= back { (ahead, side) } else { (back, o.k as usize) };
+                if merge && gap <= within && near.is_none_or(|(_, g)| gap < g) && (1..gap).all(|j| free((from + j) % n)) {
+                    near = Some((x, gap));
+                }
+            }
+            let Some((x, _)) = near else {
+                out.push(site);
+                continue;
+            };
+            // one bulge, at the earlier site (next to the larger run), with both losses
+            let o = &mut out[first + x];
+            o.d += site.d;
+            o.fan += site.fan;
         }
     }
 }
@@ -218,7 +262,7 @@ mod tests {
             *s = seed(30.0, 40.0, true);
         }
         let (mut out, mut scratch) = (Vec::new(), Vec::new());
-        find_sites(3, &seeds, 40.0, &mut out, &mut scratch);
+        find_sites(3, &seeds, 40.0, false, &mut out, &mut scratch);
         assert_eq!(out.len(), 2);
         assert_eq!((out[0].k, out[1].k), (39, 50));
         let dtheta = std::f64::consts::TAU / 60.0;
@@ -226,8 +270,47 @@ mod tests {
         assert!((out[0].d - 0.5 * 10.0 * 10.0 * dtheta / 40.0).abs() < 1e-12);
         // nothing squashed, or everything: no sites
         let flat: Vec<Seed> = (0..60).map(|_| seed(40.0, 40.0, false)).collect();
-        find_sites(0, &flat, 40.0, &mut out, &mut scratch);
+        find_sites(0, &flat, 40.0, false, &mut out, &mut scratch);
         assert_eq!(out.len(), 2);
+    }
+
+    #[test]
+    fn merged_sites_keep_the_losses_and_sit_on_an_unsquashed_seed() {
+        // runs 40..50 (the larger) and 52..55: the free arc between them holds seeds 50 and 51
+        let mut seeds: Vec<Seed> = (0..60).map(|_| seed(40.0, 40.0, false)).collect();
+        for s in &mut seeds[40..50] {
+            *s = seed(30.0, 40.0, true);
+        }
+        for s in &mut seeds[52..55] {
+            *s = seed(35.0, 40.0, true);
+        }
+        let (mut apart, mut merged, mut scratch) = (Vec::new(), Vec::new(), Vec::new());
+        find_sites(3, &seeds, 40.0, false, &mut apart, &mut scratch);
+        find_sites(3, &seeds, 40.0, true, &mut merged, &mut scratch);
+        let ks = |v: &[Site]| v.iter().map(|s| s.k).collect::<Vec<_>>();
+        assert_eq!(ks(&apart), [39, 50, 51, 55]);
+        // 51 folds into 50 (the end of the larger run); 55 is across the second run, 39 across
+        // the first: they stay
+        assert_eq!(ks(&merged), [39, 50, 55]);
+        assert!((merged[1].fan - apart[1].fan - apart[2].fan).abs() < 1e-12);
+        let total = |v: &[Site]| (v.iter().map(|s| s.fan).sum::<f64>(), v.iter().map(|s| s.d).sum::<f64>());
+        let (a, m) = (total(&apart), total(&merged));
+        assert!((a.0 - m.0).abs() < 1e-9 * a.0 && (a.1 - m.1).abs() < 1e-12, "{a:?} {m:?}");
+        for s in &merged {
+            assert!(!seeds[s.k as usize].squashed());
+        }
+        // runs 10..20 and 26..36 (the same loss: the first seed orders them): the arc 20..25 (6
+        // seeds) keeps the first run's site 20; the arc from 36 round to 9 (34 seeds, 204
+        // degrees) keeps its two
+        let mut seeds: Vec<Seed> = (0..60).map(|_| seed(40.0, 40.0, false)).collect();
+        for k in (10..20).chain(26..36) {
+            seeds[k] = seed(30.0, 40.0, true);
+        }
+        merged.clear();
+        find_sites(3, &seeds, 40.0, true, &mut merged, &mut scratch);
+        let mut k = ks(&merged);
+        k.sort_unstable();
+        assert_eq!(k, [9, 20, 36]);
     }
 
     #[test]

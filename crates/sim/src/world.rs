@@ -67,7 +67,7 @@ use crate::contact::Touching;
 use crate::migrate::{migrate_primitive, Ctx, Pass, PrimOut};
 use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
-use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
+use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, CORRECTION_RELAX, MAX_CORRECTIONS, MAX_STRENGTH};
 use crate::scene_file::{validate, SceneError};
 use crate::sector::Sectors;
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
@@ -662,7 +662,9 @@ impl World {
         self.sites.clear();
         for i in 0..self.bodies {
             let r = 0.5 * self.prims.radius[i];
-            find_sites(i as u32, &self.seeds[i * n..(i + 1) * n], r, &mut self.sites, &mut self.site_scratch);
+            // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
+            let merge = self.fade_paper <= 0.0;
+            find_sites(i as u32, &self.seeds[i * n..(i + 1) * n], r, merge, &mut self.sites, &mut self.site_scratch);
         }
         if self.sites.is_empty() {
             m.phase_ms.volume += ms(t);
@@ -785,6 +787,10 @@ impl World {
                         c.next_gain(area, target, loss)
                     }
                 };
+                // after the first correction, a step toward the new gain goes CORRECTION_RELAX of
+                // the way: two pressed objects that raise their gains together each see the other's
+                // push as their own shortfall, and full steps overshoot
+                let g1 = if pass > 0 && !worse { g + CORRECTION_RELAX * (g1 - g) } else { g1 };
                 let g1 = if pass == MAX_CORRECTIONS { best[idx].1 } else { g1 };
                 c.gain = g1;
                 if g1 != g {

@@ -201,7 +201,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x736e340457bc0c3d;
+const RAIN_250_PINNED: u64 = 0x9c8451b3d64a6bc2;
 
 /// The state hash of an embedded scene after 120 steps (in volume mode `mode` where given), and
 /// the most bulges it had on the way.
@@ -250,9 +250,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0xd52e20b7728cbc25),
+    ("funnel-36-high", VolumeMode::Controlled, 0xabd249c667e389e5),
     ("funnel-36-high", VolumeMode::Paper, 0x722c3a5bf21cfc6d),
-    ("clay", VolumeMode::Controlled, 0x3c527e510f89a1c6),
+    ("clay", VolumeMode::Controlled, 0x1096e9992669783d),
 ];
 
 const PINNED: &[(&str, u64)] = &[

@@ -7,7 +7,8 @@
 //! seed that has polygon neighbours squashed"). A bulge primitive is placed on each site's axis
 //! at `placement * t0` (inside the surface, section 3.4), with radius of influence
 //! `reach * R_parent`, and the seeds it reaches are migrated again (the two-pass scheme of
-//! section 3.3). Each site carries half its run's loss, in two metrics:
+//! section 3.3). In `controlled` mode two sites on one short free arc become one (see
+//! `MERGE_ANGLE`). Each site carries half its run's loss, in two metrics:
 //!
 //! - `d`: the paper's `sum (t_eq - t)` over the run's seeds (eq. [7]), times `dtheta / r` so
 //!   that it does not depend on the seed count or the blob size;
@@ -33,8 +34,8 @@ pub const MAX_RUNS_PER_PRIMITIVE: usize = 4;
 /// Most correction passes of `controlled` mode in one bulge update (each re-migrates only the
 /// seeds that a bulge whose strength changed reaches).
 pub const MAX_CORRECTIONS: usize = 4;
-/// The fraction of its Newton or secant step a correction after the first takes (not after a
-/// backtrack). Measured with merged sites (`MERGE_ANGLE`) on `funnel-36-high`, the worst single
+/// The fraction of its Newton or secant step a gain correction takes in the correction passes
+/// after the first (not a backtrack). Measured with merged sites (`MERGE_ANGLE`) on `funnel-36-high`, the worst single
 /// step in 1,200 (a collision at step 71): 1.0, 0.7, 0.5 give 2.11%, 1.46%, 2.17%.
 pub const CORRECTION_RELAX: f64 = 0.7;
 /// Largest strength of one bulge.
@@ -85,6 +86,7 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, merge: bool, out: &mut Ve
     let n = seeds.len();
     let dtheta = std::f64::consts::TAU / n as f64;
     let squashed = |k: usize| seeds[k].valid() && seeds[k].squashed();
+    let free = |k: usize| seeds[k].valid() && !seeds[k].squashed();
     if (0..n).all(squashed) || !(0..n).any(squashed) {
         return;
     }
@@ -109,19 +111,18 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, merge: bool, out: &mut Ve
     let within = (MERGE_ANGLE / dtheta + 1e-9).floor() as usize;
     for &(fan, d, k, len) in scratch.iter() {
         for side in [(k + n - 1) % n, (k + len) % n] {
-            let s = &seeds[side];
-            if !(s.valid() && !s.squashed() && s.t0 > 0.0) {
+            let t0 = seeds[side].t0;
+            if !(free(side) && t0 > 0.0) {
                 continue;
             }
-            let site = Site { parent, k: side as u32, t0: s.t0, d: 0.5 * d, fan: 0.5 * fan };
+            let site = Site { parent, k: side as u32, t0, d: 0.5 * d, fan: 0.5 * fan };
             // the nearest earlier site on the same free arc (every seed between them valid and
             // unsquashed), at most `within` seeds away
-            let free = |k: usize| seeds[k].valid() && !seeds[k].squashed();
             let mut near: Option<(usize, usize)> = None;
-            for (x, o) in out[first..].iter().enumerate() {
+            for (x, o) in out[first..].iter().enumerate().filter(|_| merge) {
                 let (ahead, back) = ((o.k as usize + n - side) % n, (side + n - o.k as usize) % n);
                 let (gap, from) = if ahead <= back { (ahead, side) } else { (back, o.k as usize) };
-                if merge && gap <= within && near.is_none_or(|(_, g)| gap < g) && (1..gap).all(|j| free((from + j) % n)) {
+                if gap <= within && near.is_none_or(|(_, g)| gap < g) && (1..gap).all(|j| free((from + j) % n)) {
                     near = Some((x, gap));
                 }
             }

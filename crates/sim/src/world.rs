@@ -660,10 +660,10 @@ impl World {
         let t = Instant::now();
         let n = self.n_seeds;
         self.sites.clear();
+        // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
+        let merge = self.fade_paper <= 0.0;
         for i in 0..self.bodies {
             let r = 0.5 * self.prims.radius[i];
-            // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
-            let merge = self.fade_paper <= 0.0;
             find_sites(i as u32, &self.seeds[i * n..(i + 1) * n], r, merge, &mut self.sites, &mut self.site_scratch);
         }
         if self.sites.is_empty() {
@@ -787,8 +787,8 @@ impl World {
                         c.next_gain(area, target, loss)
                     }
                 };
-                // after the first correction, a step toward the new gain goes CORRECTION_RELAX of
-                // the way: two pressed objects that raise their gains together each see the other's
+                // in the passes after the first, a step toward the new gain goes CORRECTION_RELAX
+                // of the way: two pressed objects that raise their gains together each see the other's
                 // push as their own shortfall, and full steps overshoot
                 let g1 = if pass > 0 && !worse { g + CORRECTION_RELAX * (g1 - g) } else { g1 };
                 let g1 = if pass == MAX_CORRECTIONS { best[idx].1 } else { g1 };

@@ -207,8 +207,13 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         // In the bulge-free pass the own terms are the primitive's field alone: a seed there keeps
         // its last bulge-free root `t0`, which is then also its root with bulges, unless the
         // second pass migrates it again because a bulge reaches its primitive.
+        // An obstacle further along the axis than the root does not move it (the migration
+        // would search `[0, t_hi]` and stop at the root): the seed keeps it while it lies short
+        // of the obstacle (session 11; until then a wall anywhere within the radius of influence
+        // made the seed migrate, about 900 of the 2,160 seeds of `funnel-36-high` at rest each
+        // substep).
         let rigid = if pass == Pass::BulgeFree { flags::RIGID0 } else { flags::RIGID };
-        if ctx.reuse && hit.is_none() && seed.flags & rigid != 0 && own_terms_only(sectors.list(k, start), x + u * start) {
+        if ctx.reuse && start < t_hi && seed.flags & rigid != 0 && own_terms_only(sectors.list(k, start), x + u * start) {
             if pass == Pass::BulgeFree {
                 *seed = Seed { t: start, t_eq: start, c: 0.0, flags: flags::VALID | flags::KEPT_ROOTS, evals: 0, dominated_by: NONE, ..*seed };
             } else {
@@ -239,7 +244,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             Ending::AtHigh if clamped => f |= flags::CLAMPED,
             Ending::AtHigh => f |= flags::AT_MAX,
             Ending::AtZero => f |= flags::COLLAPSED,
-            Ending::Root if hit.is_none() && c == 0.0 && !s.foreign => f |= flags::RIGID,
+            // a root short of any obstacle (else the migration ends `AtHigh`)
+            Ending::Root if c == 0.0 && !s.foreign => f |= flags::RIGID,
             Ending::Root => {}
         }
         f |= rigid0(pass, f, seed.flags);

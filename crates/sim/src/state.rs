@@ -123,8 +123,9 @@ pub mod flags {
     /// Still inside at the radius of influence (inside a blended object).
     pub const AT_MAX: u8 = 16;
     /// Its last migration found a root of its own primitive's field and bulges alone (no other
-    /// primitive, no obstacle reached it), which ride rigidly with the primitive: until a bulge
-    /// update the root stays where it is, and a substep may keep it (see `migrate`).
+    /// primitive reached it, no obstacle stopped it), which ride rigidly with the primitive:
+    /// until a bulge update the root stays where it is, and a substep may keep it while no
+    /// obstacle comes within it (see `migrate`).
     pub const RIGID: u8 = 32;
     /// The same for its last bulge-free pass (`t0`: a root of its own primitive's field alone).
     pub const RIGID0: u8 = 64;

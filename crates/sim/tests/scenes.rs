@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use isoblob_sim::material::Blend;
 use isoblob_sim::scene::{SolverParams, VolumeMode};
-use isoblob_sim::{World, WorldOptions};
+use isoblob_sim::{flags, World, WorldOptions};
 
 #[test]
 fn every_embedded_scene_runs_2000_steps_finite_with_nothing_escaped() {
@@ -111,7 +111,8 @@ fn reuse_surface_migrates_a_resting_pile_less_often() {
 
 /// Keeping rigid roots changes the cost, not the result: two copies of a pile, one step after
 /// one of them stops keeping (every seed migrates every substep), differ by less than 1e-5 of
-/// a radius at any seed, while the one that keeps skipped a good share of its seed updates.
+/// a radius at any seed, while the one that keeps skipped a good share of its seed updates,
+/// among them seeds whose axis meets a wall within the radius of influence, beyond the root.
 #[test]
 fn keeping_rigid_roots_moves_no_seed() {
     for mode in [VolumeMode::Off, VolumeMode::Controlled] {
@@ -131,8 +132,27 @@ fn keeping_rigid_roots_moves_no_seed() {
                 worst = worst.max((sa.t - sb.t).abs() / fa.primitives.radius[i]);
             }
         }
-        println!("{mode:?}: {kept} of {total} seed updates kept, largest difference {worst:.2e} R");
+        // the pile's seeds that face a wall within R and kept their root in the last substep
+        let (mut facing, mut near) = (0, Vec::new());
+        for i in 0..fa.bodies {
+            let (x, r) = (fa.primitives.pos[i], fa.primitives.radius[i]);
+            let walls = fa.obstacles.near(x, r, &mut near);
+            for (k, seed) in fa.seeds_of(i).iter().enumerate() {
+                let Some(hit) = fa.obstacles.ray(x, fa.axes[k], r, walls, &near) else { continue };
+                if seed.evals == 0 && seed.flags & flags::RIGID != 0 {
+                    assert!(seed.t < hit.t, "{mode:?}: primitive {i} seed {k} kept at {} past the wall at {}", seed.t, hit.t);
+                    facing += 1;
+                }
+            }
+        }
+        println!("{mode:?}: {kept} of {total} seed updates kept ({facing} facing a wall), largest difference {worst:.2e} R");
         assert!(worst <= 1e-5, "{mode:?}: {worst:.2e} R");
+        // (with bulges the step's last substep is the bulge update, whose passes migrate)
+        if mode == VolumeMode::Off {
+            // 19 until session 11, a wall anywhere within R made a seed migrate (those were of
+            // lone primitives, which need no migration)
+            assert!(facing >= 100, "{facing} seeds facing a wall kept their roots");
+        }
     }
 }
 
@@ -201,7 +221,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x9c8451b3d64a6bc2;
+const RAIN_250_PINNED: u64 = 0x0fcf20cce57279e3;
 
 /// The state hash of an embedded scene after 120 steps (in volume mode `mode` where given), and
 /// the most bulges it had on the way.
@@ -250,22 +270,22 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0xabd249c667e389e5),
-    ("funnel-36-high", VolumeMode::Paper, 0x722c3a5bf21cfc6d),
-    ("clay", VolumeMode::Controlled, 0x1096e9992669783d),
+    ("funnel-36-high", VolumeMode::Controlled, 0x234c863cfb089d99),
+    ("funnel-36-high", VolumeMode::Paper, 0xccfa3ed888326f55),
+    ("clay", VolumeMode::Controlled, 0xa8e042489562c9e2),
 ];
 
 const PINNED: &[(&str, u64)] = &[
     ("drop-blob", 0xfb2989685cc59fc7),
-    ("oil-water", 0xbdbcad888be948a0),
+    ("oil-water", 0xce840485ded15f5e),
     ("clay", 0xdaed9c9c52ae3c54),
-    ("funnel-4-low", 0x10596bbb139c7a6f),
-    ("funnel-4-medium", 0xe2c92128709d2fa5),
-    ("funnel-4-high", 0xbebdb00a93530081),
-    ("funnel-18-low", 0x547862cca56cf523),
-    ("funnel-18-medium", 0x685e068a6dd5ad1e),
-    ("funnel-18-high", 0xa9b430be38ef6334),
-    ("funnel-36-low", 0x61ff19171177e100),
-    ("funnel-36-medium", 0xe17bcfd6bb42ab8e),
-    ("funnel-36-high", 0xbbe443a889315063),
+    ("funnel-4-low", 0x22dbdec8b4bec647),
+    ("funnel-4-medium", 0x045c5f4179fb6ebb),
+    ("funnel-4-high", 0xee2f2cee893b3225),
+    ("funnel-18-low", 0x68f88f15dd662081),
+    ("funnel-18-medium", 0x0156cf04c760a929),
+    ("funnel-18-high", 0x78ba8452cc030fd4),
+    ("funnel-36-low", 0x249367d94b3fb1e8),
+    ("funnel-36-medium", 0xc334452aa762c2b9),
+    ("funnel-36-high", 0x896624a47bb158fd),
 ];

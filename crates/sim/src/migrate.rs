@@ -210,8 +210,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         // An obstacle further along the axis than the root does not move it (the migration
         // would search `[0, t_hi]` and stop at the root): the seed keeps it while it lies short
         // of the obstacle (session 11; until then a wall anywhere within the radius of influence
-        // made the seed migrate, about 900 of the 2,160 seeds of `funnel-36-high` at rest each
-        // substep).
+        // made the seed migrate: `funnel-36-high` at rest evaluated 2,828 times a step, now
+        // 2,164).
         let rigid = if pass == Pass::BulgeFree { flags::RIGID0 } else { flags::RIGID };
         if ctx.reuse && start < t_hi && seed.flags & rigid != 0 && own_terms_only(sectors.list(k, start), x + u * start) {
             if pass == Pass::BulgeFree {

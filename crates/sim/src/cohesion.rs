@@ -7,6 +7,7 @@
 use glam::DVec2;
 
 use crate::grid::{within_reach, Neighbours};
+use crate::implicit::Couplings;
 use crate::material::Material;
 use crate::state::Primitives;
 
@@ -41,9 +42,32 @@ pub fn pair_force(d: f64, v_sep: f64, rest: f64, cutoff: f64, m: &Material) -> f
     f + c.damping * v_sep * taper
 }
 
+/// `d pair_force / d d` and `d pair_force / d v_sep` at distance `d` (the taper's own change
+/// left out): the pair's stiffness and damping for the implicit solve.
+pub fn pair_stiffness(d: f64, rest: f64, cutoff: f64, m: &Material) -> (f64, f64) {
+    if d >= cutoff {
+        return (0.0, 0.0);
+    }
+    let c = m.cohesion;
+    let fade_start = rest + 0.6 * (cutoff - rest);
+    let taper = if d <= fade_start {
+        1.0
+    } else {
+        let x = (d - fade_start) / (cutoff - fade_start);
+        1.0 - x * x * (3.0 - 2.0 * x)
+    };
+    let e = d - rest;
+    let mut k = if e <= 0.0 { c.stiffness } else if c.stiffness * e < c.max_force { c.stiffness * taper } else { 0.0 };
+    if d < CORE_START * rest {
+        k += CORE_STIFFNESS * c.stiffness;
+    }
+    (k, c.damping * taper)
+}
+
 /// Adds the cohesion forces of every same-object pair of body primitives to `forces`.
-/// Pairs come from the neighbour lists; each pair is visited once (`j > i`).
-pub fn add_cohesion(prims: &Primitives, n_body: usize, nbrs: &Neighbours, materials: &[Material], forces: &mut [DVec2]) {
+/// Pairs come from the neighbour lists; each pair is visited once (`j > i`). With `couplings`
+/// (the implicit solve), each pair's stiffness and damping are added to them too.
+pub fn add_cohesion(prims: &Primitives, n_body: usize, nbrs: &Neighbours, materials: &[Material], forces: &mut [DVec2], mut couplings: Option<&mut Couplings>) {
     for i in 0..n_body {
         let obj = prims.object[i];
         let mi = &materials[prims.material[i] as usize];
@@ -62,9 +86,14 @@ pub fn add_cohesion(prims: &Primitives, n_body: usize, nbrs: &Neighbours, materi
             let n = delta / d;
             let visible = 0.5 * (prims.radius[i] + prims.radius[j]);
             let v_sep = (prims.vel[j] - prims.vel[i]).dot(n);
-            let f = pair_force(d, v_sep, m.cohesion.rest * visible, m.cohesion.cutoff * visible, m);
+            let (rest, cutoff) = (m.cohesion.rest * visible, m.cohesion.cutoff * visible);
+            let f = pair_force(d, v_sep, rest, cutoff, m);
             forces[i] += n * f;
             forces[j] -= n * f;
+            if let Some(c) = couplings.as_deref_mut() {
+                let (k, damping) = pair_stiffness(d, rest, cutoff, m);
+                c.push(i, n, k, damping, [(j as u32, 1.0)].into_iter());
+            }
         }
     }
 }

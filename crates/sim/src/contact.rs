@@ -52,12 +52,17 @@ pub struct ContactPiece {
     pub centre: DVec2,
     /// The reaction on the seed's primitive, as last evaluated.
     pub force: DVec2,
+    /// `-d|R|/d(approach)` and `-d|R|/d(approach speed)` where it was last evaluated: the
+    /// piece's stiffness `k_c w s (1 - lambda v_n)` and damping `k_c w (-c) lambda` (zero where
+    /// it does not push), for the implicit solve (see `implicit`).
+    pub kappa: f64,
+    pub delta: f64,
 }
 
 impl ContactPiece {
     /// A piece against an obstacle.
     pub fn obstacle(normal: DVec2, arc: f64, compression: f64, slope: f64) -> ContactPiece {
-        ContactPiece { with: Touching::Obstacle, normal, arc, compression, slope, shares: (0, 0), field: 0.0, centre: DVec2::ZERO, force: DVec2::ZERO }
+        ContactPiece { with: Touching::Obstacle, normal, arc, compression, slope, shares: (0, 0), field: 0.0, centre: DVec2::ZERO, force: DVec2::ZERO, kappa: 0.0, delta: 0.0 }
     }
 }
 
@@ -83,7 +88,7 @@ impl Pieces {
     }
 
     /// The members of a piece, `(j, F_j)`.
-    fn members(&self, p: &ContactPiece) -> &[(u32, f64)] {
+    pub fn members(&self, p: &ContactPiece) -> &[(u32, f64)] {
         &self.shares[p.shares.0 as usize..p.shares.1 as usize]
     }
 
@@ -112,7 +117,7 @@ impl Pieces {
     pub fn push_object(&mut self, prims: &Primitives, object: u32, normal: DVec2, arc: f64, compression: f64, slope: f64, field: f64, members: impl Iterator<Item = (u32, f64)>) {
         let start = self.shares.len() as u32;
         self.shares.extend(members);
-        let mut p = ContactPiece { with: Touching::Object(object), normal, arc, compression, slope, shares: (start, self.shares.len() as u32), field, centre: DVec2::ZERO, force: DVec2::ZERO };
+        let mut p = ContactPiece { with: Touching::Object(object), normal, arc, compression, slope, shares: (start, self.shares.len() as u32), field, centre: DVec2::ZERO, force: DVec2::ZERO, kappa: 0.0, delta: 0.0 };
         p.centre = self.pressing_centre(prims, &p);
         self.pieces.push(p);
     }
@@ -136,9 +141,12 @@ impl Pieces {
                 Touching::Object(_) => (moved - (self.pressing_centre(prims, &p) - p.centre), self.pressing_velocity(prims, &p)),
             };
             let compression = (p.compression - p.slope * d.dot(p.normal)).max(0.0);
-            let mag = p.arc * compression * stiffness * (1.0 - damping * (v - v_b).dot(p.normal)).max(0.0);
+            let hc = (1.0 - damping * (v - v_b).dot(p.normal)).max(0.0);
+            let mag = p.arc * compression * stiffness * hc;
             let force = p.normal * mag;
-            self.pieces[k].force = force;
+            let piece = &mut self.pieces[k];
+            piece.force = force;
+            (piece.kappa, piece.delta) = if mag > 0.0 { (p.arc * stiffness * p.slope * hc, p.arc * stiffness * compression * damping) } else { (0.0, 0.0) };
             total += force;
             if let Touching::Object(_) = p.with {
                 for &(j, fj) in self.members(&p) {

@@ -7,6 +7,7 @@
 use glam::DVec2;
 
 use crate::grid::Neighbours;
+use crate::implicit::Couplings;
 use crate::state::Primitives;
 
 /// The core starts at this fraction of the sum of the two visible radii.
@@ -16,8 +17,13 @@ pub const CORE_STIFFNESS: f64 = 2.0;
 
 /// Adds the core forces between body primitives of different objects to `forces`; returns
 /// for each primitive whether its core is engaged (`engaged[i]`) and the largest `k / m` of
-/// the pairs it is in (for the substep bound), written into `rate`.
-pub fn add_core(prims: &Primitives, bodies: usize, nbrs: &Neighbours, kc: f64, forces: &mut [DVec2], rate: &mut [f64]) {
+/// the pairs it is in (for the substep bound), written into `rate`. With `couplings` (the
+/// implicit solve), each engaged pair's spring is added to them too, and every pair's spring
+/// takes the heaviest body's mass: its stiffness no longer bounds the substep, and a pair low
+/// in a stack carries the load of everything above it (a pair of light primitives under a
+/// heavy one gave way under the heavier-of-the-two rule).
+pub fn add_core(prims: &Primitives, bodies: usize, nbrs: &Neighbours, kc: f64, forces: &mut [DVec2], rate: &mut [f64], mut couplings: Option<&mut Couplings>) {
+    let heaviest = if couplings.is_some() { prims.mass[..bodies].iter().copied().fold(0.0, f64::max) } else { 0.0 };
     for r in rate.iter_mut() {
         *r = 0.0;
     }
@@ -33,11 +39,14 @@ pub fn add_core(prims: &Primitives, bodies: usize, nbrs: &Neighbours, kc: f64, f
             if d >= core {
                 continue;
             }
-            let k = CORE_STIFFNESS * kc * prims.mass[i].max(prims.mass[j]);
+            let k = CORE_STIFFNESS * kc * prims.mass[i].max(prims.mass[j]).max(heaviest);
             let n = if d > 1e-12 { delta / d } else { DVec2::X };
             let f = n * (k * (core - d));
             forces[i] -= f;
             forces[j] += f;
+            if let Some(c) = couplings.as_deref_mut() {
+                c.push(i, -n, k, 0.0, [(j as u32, 1.0)].into_iter());
+            }
             rate[i] = rate[i].max(k / prims.mass[i]);
             rate[j] = rate[j].max(k / prims.mass[j]);
         }

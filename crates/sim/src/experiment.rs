@@ -128,7 +128,8 @@ pub fn drop(mode: VolumeMode, height: f64, steps: u64, every: u64) -> Vec<DropPo
 /// A rain of `n` blobs (radius of influence 80) into a box scaled to keep the funnel scenes'
 /// density (36 blobs in 700 x 700): side `700 sqrt(n / 36)`. Blobs start on a jittered lattice in
 /// the upper part of the box, falling, half of them blendable water and half non-blending oil
-/// (`seed` makes the jitter). Used by the cost-growth study and the `rain-*` scenes.
+/// (`seed` makes the jitter), with `solver.implicit`. Used by the cost-growth study and the
+/// `rain-*` scenes.
 pub fn rain_scene(n: usize, seed: u64) -> Scene {
     use crate::material::{Blend, Material};
     use rand::{Rng, SeedableRng};
@@ -151,6 +152,9 @@ pub fn rain_scene(n: usize, seed: u64) -> Scene {
         obstacles: vec![ObstacleSpec::Box],
         materials: vec![Material::default_water(), oil],
         primitives,
+        // a pile of like masses, landing: the stiff forces by the implicit solve, so the
+        // substeps are the CFL bound's (the funnels and stacks keep the explicit step)
+        solver: crate::scene::SolverParams { implicit: true, ..Default::default() },
         ..Scene::default()
     }
 }

@@ -88,6 +88,9 @@ pub struct StepMetrics {
     pub guard: Option<crate::guard::GuardEvent>,
     /// The substeps each stability bound asked for (all 0 where the scene fixes the count).
     pub bounds: SubstepBounds,
+    /// The most conjugate-gradient iterations one substep's implicit solve took (0 without
+    /// `solver.implicit`).
+    pub solve_iterations: u32,
 }
 
 /// The substep counts of the bounds `World` takes the largest of (capped by

@@ -16,6 +16,7 @@ pub mod frame;
 pub mod grid;
 pub mod guard;
 pub mod hash;
+pub mod implicit;
 pub mod influence;
 pub mod kernel;
 pub mod material;

@@ -127,11 +127,15 @@ pub struct SolverParams {
     /// from `omega h` 0.74 a frame: the seeds that start touching between two migrations push
     /// only from the next), so every seed migrates in every substep unless this is set.
     pub reuse_surface: bool,
+    /// The stiff forces (contact pieces, the contact core, cohesion) by one linearly implicit
+    /// Euler step a substep (see `implicit`), so the substeps are the CFL bound's alone; false
+    /// integrates them explicitly, with the stiffness and damping bounds.
+    pub implicit: bool,
 }
 
 impl Default for SolverParams {
     fn default() -> Self {
-        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true, reuse_surface: false }
+        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true, reuse_surface: false, implicit: false }
     }
 }
 

@@ -60,6 +60,7 @@ use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
 use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics, SubstepBounds};
 use crate::grid::{within_reach, Grid, Neighbours, SKIN};
 use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
+use crate::implicit::Couplings;
 use crate::influence::{assign_object_ids, IdScratch, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
@@ -123,6 +124,9 @@ pub struct World {
     /// Sector lists' scratch, one per migration task.
     pub(crate) sectors: Vec<Sectors>,
     pub(crate) forces: Vec<DVec2>,
+    /// The implicit solve's couplings and velocity changes (`solver.implicit`; buffers reused).
+    couplings: Couplings,
+    dv: Vec<DVec2>,
     pub(crate) displacement: Vec<DVec2>,
     /// Largest `k / m` of the contact-core pairs each primitive is in (last substep).
     pub(crate) core_rate: Vec<f64>,
@@ -262,6 +266,8 @@ impl World {
             outs: vec![PrimOut::default(); bodies],
             sectors: Vec::new(),
             forces: vec![DVec2::ZERO; bodies],
+            couplings: Couplings::default(),
+            dv: Vec::new(),
             displacement: vec![DVec2::ZERO; bodies],
             core_rate: vec![0.0; bodies],
             uf: UnionFind::default(),
@@ -560,6 +566,10 @@ impl World {
                 damp = damp.max(c / m);
                 r_min = r_min.min(0.5 * self.prims.radius[i]);
             }
+        }
+        if self.solver.implicit {
+            // the stiff forces are the solve's: only the CFL bound is left
+            (rate2, damp) = (0.0, 0.0);
         }
         let n_stiff = (h * rate2.sqrt() / self.solver.omega_h).ceil();
         // symplectic Euler with explicit damping is stable for (h omega)^2 + 2 h gamma <= 4;
@@ -897,23 +907,38 @@ impl World {
                 self.forces[target] += f;
             }
         }
+        let implicit = self.solver.implicit;
+        let mut couplings = std::mem::take(&mut self.couplings);
+        couplings.clear();
+        if implicit {
+            self.couple_pieces(&mut couplings);
+        }
         m.phase_ms.forces += ms(t);
         if self.objects.len() > 1 {
             let t = Instant::now();
-            crate::core::add_core(&self.prims, self.bodies, &self.nbrs, self.contact.stiffness, &mut self.forces, &mut self.core_rate);
+            crate::core::add_core(&self.prims, self.bodies, &self.nbrs, self.contact.stiffness, &mut self.forces, &mut self.core_rate, implicit.then_some(&mut couplings));
             m.phase_ms.forces += ms(t);
         }
         if self.objects.iter().any(|o| o.bodies.len() > 1) {
             let t = Instant::now();
-            add_cohesion(&self.prims, self.bodies, &self.nbrs, &self.materials, &mut self.forces);
+            add_cohesion(&self.prims, self.bodies, &self.nbrs, &self.materials, &mut self.forces, implicit.then_some(&mut couplings));
             m.phase_ms.cohesion += ms(t);
         }
         let t = Instant::now();
         let g = self.gravity;
+        let bodies = self.bodies;
+        let mut dv = std::mem::take(&mut self.dv);
+        if implicit {
+            let its = couplings.solve(&self.prims.mass[..bodies], &self.prims.vel[..bodies], &self.forces, g, h, &mut dv);
+            m.solve_iterations = m.solve_iterations.max(its);
+        } else {
+            dv.clear();
+            dv.extend(self.forces.iter().zip(&self.prims.mass).map(|(&f, &mass)| (f * (1.0 / mass) + g) * h));
+        }
+        self.couplings = couplings;
         let sweep = !self.obstacles.is_empty();
-        for i in 0..self.bodies {
-            let inv_m = 1.0 / self.prims.mass[i];
-            let mut v = self.prims.vel[i] + (self.forces[i] * inv_m + g) * h;
+        for (i, &dv) in dv.iter().enumerate() {
+            let mut v = self.prims.vel[i] + dv;
             let from = self.prims.pos[i];
             let mut to = from + v * h;
             if sweep {
@@ -928,7 +953,26 @@ impl World {
             self.prims.pos[b] += self.displacement[p];
             self.prims.vel[b] = self.prims.vel[p];
         }
+        self.dv = dv;
         m.phase_ms.integrate += ms(t);
+    }
+
+    /// The contact pieces' couplings for the implicit solve, primitive after primitive (their
+    /// stiffness and damping as `contact_forces` left them; members that are bulges stand for
+    /// their parents, which carry them).
+    fn couple_pieces(&self, couplings: &mut Couplings) {
+        let (prims, bodies) = (&self.prims, self.bodies);
+        for (i, o) in self.outs.iter().enumerate() {
+            for p in &o.contacts.pieces {
+                let members = o.contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| {
+                    let j = j as usize;
+                    let body = if j < bodies { j } else { prims.bulge_of[j] as usize };
+                    (body as u32, fj / p.field)
+                });
+                let members = if let Touching::Object(_) = p.with { Some(members) } else { None };
+                couplings.push(i, p.normal, p.kappa, p.delta, members.into_iter().flatten());
+            }
+        }
     }
 
     /// Rebuilds `objects` from the primitives' object ids, reusing the entries (and their

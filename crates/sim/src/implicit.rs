@@ -1,0 +1,242 @@
+//! Linearly implicit Euler for the stiff forces (`solver.implicit`, session 12): the contact
+//! pieces' reactions (eq. [6] with Hunt-Crossley damping), the contact core and the cohesion
+//! springs are each a coupling along one normal `N` between a body primitive `i` and a weighted
+//! group of primitives (the pressing members `j` with their shares `s_j`, which sum to 1; a
+//! wall is no one). With `g = J^T N` (`J v = v_i - sum s_j v_j`), a coupling's force on every
+//! body is `f g`, and the step solves one backward-Euler step of the linearised forces
+//!
+//! `(M + sum (h^2 kappa + h delta) g g^T) dv = h (F + M a_g) - h^2 sum kappa g (g . v)`,
+//!
+//! `kappa = -df/d(g . x)` and `delta = -df/d(g . v)` each coupling's stiffness and damping where
+//! the substep starts (`F` the explicit forces there, `a_g` gravity), then `v += dv`. The matrix
+//! is symmetric positive definite, so preconditioned conjugate gradients (block Jacobi) solve
+//! it, and every coupling's terms on `i` and on its group sum to zero: momentum is kept to the
+//! solve's residual. A stiff or strongly damped contact is then stable at any substep, and the
+//! step needs only the substeps its CFL bound asks for. The sums run in a fixed order on one
+//! thread: the same bits for any thread count.
+
+use glam::DVec2;
+
+/// Relative residual `|r| / |b|` (preconditioned norm) at which the solve stops.
+pub const SOLVE_TOLERANCE: f64 = 1e-6;
+/// Most conjugate-gradient iterations of one solve.
+pub const MAX_ITERATIONS: u32 = 200;
+
+/// The stiff couplings of one substep, and the solver's scratch (buffers reused).
+#[derive(Clone, Debug, Default)]
+pub struct Couplings {
+    body: Vec<u32>,
+    normal: Vec<DVec2>,
+    kappa: Vec<f64>,
+    delta: Vec<f64>,
+    /// Each coupling's range in `members`.
+    range: Vec<(u32, u32)>,
+    /// `(j, s_j)`, body indices.
+    members: Vec<(u32, f64)>,
+    coeff: Vec<f64>,
+    precond: Vec<[f64; 3]>,
+    r: Vec<DVec2>,
+    z: Vec<DVec2>,
+    p: Vec<DVec2>,
+    ap: Vec<DVec2>,
+}
+
+impl Couplings {
+    pub fn clear(&mut self) {
+        self.body.clear();
+        self.normal.clear();
+        self.kappa.clear();
+        self.delta.clear();
+        self.range.clear();
+        self.members.clear();
+    }
+
+    pub fn len(&self) -> usize {
+        self.body.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.body.is_empty()
+    }
+
+    /// Adds a coupling of body `i` along `normal` (the direction its force pushes `i`) with
+    /// stiffness `kappa` and damping `delta` (each at least 0), against the group `members`
+    /// (`(j, s_j)`, empty for a wall). Nothing is added where both are zero.
+    pub fn push(&mut self, i: usize, normal: DVec2, kappa: f64, delta: f64, members: impl Iterator<Item = (u32, f64)>) {
+        if kappa <= 0.0 && delta <= 0.0 {
+            return;
+        }
+        let start = self.members.len();
+        // a member may come more than once (a bulge stands for its parent): one entry each
+        for (j, s) in members {
+            match self.members[start..].iter_mut().find(|(k, _)| *k == j) {
+                Some(entry) => entry.1 += s,
+                None => self.members.push((j, s)),
+            }
+        }
+        let start = start as u32;
+        self.body.push(i as u32);
+        self.normal.push(normal);
+        self.kappa.push(kappa.max(0.0));
+        self.delta.push(delta.max(0.0));
+        self.range.push((start, self.members.len() as u32));
+    }
+
+    /// `g . x` of coupling `l`.
+    fn project(&self, l: usize, x: &[DVec2]) -> f64 {
+        let (a, b) = self.range[l];
+        let mut rel = x[self.body[l] as usize];
+        for &(j, s) in &self.members[a as usize..b as usize] {
+            rel -= x[j as usize] * s;
+        }
+        rel.dot(self.normal[l])
+    }
+
+    /// `y += c g` for coupling `l`.
+    fn spread(&self, l: usize, c: f64, y: &mut [DVec2]) {
+        let f = self.normal[l] * c;
+        y[self.body[l] as usize] += f;
+        let (a, b) = self.range[l];
+        for &(j, s) in &self.members[a as usize..b as usize] {
+            y[j as usize] -= f * s;
+        }
+    }
+
+    /// `y = A x`.
+    fn apply(&self, mass: &[f64], x: &[DVec2], y: &mut [DVec2]) {
+        for ((y, &m), &x) in y.iter_mut().zip(mass).zip(x) {
+            *y = x * m;
+        }
+        for l in 0..self.len() {
+            let c = self.coeff[l] * self.project(l, x);
+            self.spread(l, c, y);
+        }
+    }
+
+    /// Solves the step's system for the velocity change `dv` of bodies of mass `mass` and
+    /// velocity `vel` under explicit forces `force` plus gravity `gravity`, substep `h`; `dv`
+    /// ends with the new velocities' change. Returns the iterations taken.
+    pub fn solve(&mut self, mass: &[f64], vel: &[DVec2], force: &[DVec2], gravity: DVec2, h: f64, dv: &mut Vec<DVec2>) -> u32 {
+        let n = mass.len();
+        let mut r = std::mem::take(&mut self.r);
+        r.clear();
+        r.extend(force.iter().zip(mass).map(|(&f, &m)| (f + gravity * m) * h));
+        self.coeff.clear();
+        for l in 0..self.len() {
+            self.coeff.push(h * h * self.kappa[l] + h * self.delta[l]);
+            let c = -h * h * self.kappa[l] * self.project(l, vel);
+            self.spread(l, c, &mut r);
+        }
+        // block-Jacobi preconditioner: the 2x2 diagonal blocks of A, (xx, xy, yy)
+        self.precond.clear();
+        self.precond.extend(mass.iter().map(|&m| [m, 0.0, m]));
+        for l in 0..self.len() {
+            let (nrm, c) = (self.normal[l], self.coeff[l]);
+            let add = |b: &mut [f64; 3], w: f64| {
+                b[0] += w * nrm.x * nrm.x;
+                b[1] += w * nrm.x * nrm.y;
+                b[2] += w * nrm.y * nrm.y;
+            };
+            add(&mut self.precond[self.body[l] as usize], c);
+            let (a, b) = self.range[l];
+            for k in a as usize..b as usize {
+                let (j, s) = self.members[k];
+                add(&mut self.precond[j as usize], c * s * s);
+            }
+        }
+        let precondition = |b: &[f64; 3], v: DVec2| {
+            let det = b[0] * b[2] - b[1] * b[1];
+            DVec2::new(b[2] * v.x - b[1] * v.y, b[0] * v.y - b[1] * v.x) / det
+        };
+        dv.clear();
+        dv.resize(n, DVec2::ZERO);
+        let (mut z, mut p, mut ap) = (std::mem::take(&mut self.z), std::mem::take(&mut self.p), std::mem::take(&mut self.ap));
+        z.clear();
+        z.extend(self.precond.iter().zip(&r).map(|(b, &v)| precondition(b, v)));
+        p.clear();
+        p.extend_from_slice(&z);
+        ap.clear();
+        ap.resize(n, DVec2::ZERO);
+        let dot = |a: &[DVec2], b: &[DVec2]| a.iter().zip(b).map(|(x, y)| x.dot(*y)).sum::<f64>();
+        let mut rz = dot(&r, &z);
+        let goal = rz * SOLVE_TOLERANCE * SOLVE_TOLERANCE;
+        let mut iterations = 0;
+        while rz > goal && rz > 0.0 && iterations < MAX_ITERATIONS {
+            self.apply(mass, &p, &mut ap);
+            let alpha = rz / dot(&p, &ap);
+            for k in 0..n {
+                dv[k] += p[k] * alpha;
+                r[k] -= ap[k] * alpha;
+                z[k] = precondition(&self.precond[k], r[k]);
+            }
+            let rz_next = dot(&r, &z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for k in 0..n {
+                p[k] = z[k] + p[k] * beta;
+            }
+            iterations += 1;
+        }
+        (self.r, self.z, self.p, self.ap) = (r, z, p, ap);
+        iterations
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stiff_wall_spring_is_stable_and_matches_backward_euler() {
+        // one body on a wall spring of k/m = 1e8 (h omega = 167 at h = 1/60), no gravity:
+        // backward Euler gives v1 = (v0 - h k/m x0) / (1 + h^2 k/m) exactly
+        let (m, k, h) = (1.0, 1e8, 1.0 / 60.0);
+        let (x0, v0) = (-0.01, 3.0);
+        let mut c = Couplings::default();
+        c.push(0, DVec2::Y, k, 0.0, std::iter::empty());
+        let force = [DVec2::Y * (-k * x0)];
+        let mut dv = Vec::new();
+        c.solve(&[m], &[DVec2::Y * v0], &force, DVec2::ZERO, h, &mut dv);
+        let v1 = v0 + dv[0].y;
+        let expect = (v0 - h * k / m * x0) / (1.0 + h * h * k / m);
+        assert!((v1 - expect).abs() < 1e-9 * expect.abs(), "{v1} against {expect}");
+        assert!(dv[0].x.abs() < 1e-12);
+    }
+
+    #[test]
+    fn couplings_keep_momentum_and_converge() {
+        // a light body pressed between two heavy ones and a wall: 1000:1 masses
+        let mass = [1000.0, 1.0, 1000.0];
+        let vel = [DVec2::new(0.0, -5.0), DVec2::new(1.0, 0.0), DVec2::new(0.0, 2.0)];
+        let mut c = Couplings::default();
+        c.push(1, DVec2::Y, 5e5, 30.0, [(0u32, 1.0)].into_iter());
+        c.push(1, -DVec2::Y, 5e5, 30.0, [(2u32, 0.7), (0u32, 0.3)].into_iter());
+        c.push(0, DVec2::new(0.6, 0.8), 2e6, 0.0, std::iter::empty());
+        // no wall in the momentum check: a copy without it
+        let mut free = c.clone();
+        free.clear();
+        free.push(1, DVec2::Y, 5e5, 30.0, [(0u32, 1.0)].into_iter());
+        free.push(1, -DVec2::Y, 5e5, 30.0, [(2u32, 0.7), (0u32, 0.3)].into_iter());
+        let force = [DVec2::new(3.0, 1.0), DVec2::new(-2.0, 4.0), DVec2::new(-1.0, -5.0)];
+        let h = 1.0 / 60.0;
+        let mut dv = Vec::new();
+        let its = free.solve(&mass, &vel, &force, DVec2::ZERO, h, &mut dv);
+        assert!(its > 0 && its < MAX_ITERATIONS, "{its}");
+        let p: DVec2 = dv.iter().zip(&mass).map(|(d, &m)| *d * m).sum();
+        let expect: DVec2 = force.iter().map(|&f| f * h).sum();
+        assert!((p - expect).length() < 1e-9, "{p} against {expect}");
+        // with the wall: the residual of A dv = b is small
+        let its = c.solve(&mass, &vel, &force, DVec2::new(0.0, -9.8), h, &mut dv);
+        assert!(its < MAX_ITERATIONS);
+        let mut a_dv = vec![DVec2::ZERO; 3];
+        c.apply(&mass, &dv, &mut a_dv);
+        let mut b: Vec<DVec2> = force.iter().zip(&mass).map(|(&f, &m)| (f + DVec2::new(0.0, -9.8) * m) * h).collect();
+        for l in 0..c.len() {
+            let s = -h * h * c.kappa[l] * c.project(l, &vel);
+            c.spread(l, s, &mut b);
+        }
+        for k in 0..3 {
+            assert!((a_dv[k] - b[k]).length() < 1e-6 * b[k].length().max(1.0), "{k}: {} against {}", a_dv[k], b[k]);
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! The implicit solve of the stiff forces (`solver.implicit`, see `isoblob_sim::implicit`):
+//! it keeps momentum, lands a rain at rest with only the CFL bound's substeps, and a dropped
+//! blob comes to rest as under the explicit step.
+
+mod common;
+
+use common::*;
+use isoblob_sim::contact::Touching;
+use isoblob_sim::material::Blend;
+use isoblob_sim::{Scene, World, WorldOptions};
+
+fn implicit(mut s: Scene) -> Scene {
+    s.solver.implicit = true;
+    s
+}
+
+#[test]
+fn momentum_is_kept_to_the_solves_residual_in_an_isolated_collision() {
+    let mut s = free_scene(
+        vec![material("a", Blend::Never), material("b", Blend::Never)],
+        vec![blob(200.0, 350.0, 400.0, 30.0, "a"), blob(420.0, 370.0, -50.0, 0.0, "b"), blob(480.0, 375.0, -50.0, 0.0, "b")],
+    );
+    s.materials[1].blend_self = Blend::Always;
+    let mut w = world(&implicit(s));
+    let p0 = w.momentum();
+    let (mut touched, mut iterations) = (0, 0);
+    for _ in 0..300 {
+        let m = w.step();
+        assert_eq!((m.bounds.stiffness, m.bounds.damping), (0, 0), "no stiffness or damping bound under the implicit solve");
+        iterations = iterations.max(m.solve_iterations);
+        if !w.frame().contacts.is_empty() {
+            touched += 1;
+        }
+    }
+    assert!(touched > 5, "the objects collided ({touched} steps in contact)");
+    assert!(iterations > 1, "the solve iterated ({iterations})");
+    let v0 = w.frame().primitives.vel[0];
+    assert!(v0.x < 300.0, "the collision changed the first object's velocity: {v0}");
+    let rel = (w.momentum() - p0).length() / p0.length();
+    assert!(rel < 1e-6, "momentum drift {rel:e}");
+}
+
+/// Four rains of 64 blobs (seeds 1-4), each with the implicit solve and with the explicit step:
+/// the implicit one takes only the CFL bound's substeps (a quarter of the explicit step's here)
+/// with no guard retry, lands at rest, and makes about the same piles (their mean heights vary
+/// by 36 units from seed to seed; the two steps' differ by 5 on average).
+#[test]
+fn a_rain_lands_at_rest_on_the_cfl_substeps_alone() {
+    let run = |s: &Scene| {
+        let mut w = World::new(s, WorldOptions { threads: 1, seeds: None }).unwrap();
+        let (mut substeps, mut ke) = (0u64, Vec::new());
+        for step in 0..900 {
+            let m = *w.step();
+            assert!(m.guard.is_none(), "step {step}: the guard stepped in: {:?}", m.guard);
+            if s.solver.implicit {
+                assert_eq!(m.substeps, m.bounds.cfl.max(1), "step {step}: the substeps are the CFL bound's");
+            }
+            substeps += m.substeps as u64;
+            ke.push(m.kinetic_energy);
+        }
+        assert!(w.is_finite() && w.escaped() == 0);
+        let f = w.frame();
+        let mean_y = f.primitives.pos[..f.bodies].iter().map(|p| p.y).sum::<f64>() / f.bodies as f64;
+        (substeps, ke, mean_y, f.objects.len())
+    };
+    let (mut n, mut height, mut objects) = ([0u64; 2], [0.0; 2], [0usize; 2]);
+    for seed in 1..=4 {
+        let rain = isoblob_sim::experiment::rain_scene(64, seed);
+        assert!(rain.solver.implicit, "the rain scenes take the implicit solve");
+        let explicit = Scene { solver: isoblob_sim::scene::SolverParams { implicit: false, ..rain.solver }, ..rain.clone() };
+        for (k, s) in [rain, explicit].iter().enumerate() {
+            let (substeps, ke, y, objs) = run(s);
+            let peak = ke.iter().copied().fold(0.0, f64::max);
+            let late = ke[800..].iter().copied().fold(0.0, f64::max);
+            assert!(late < 1e-3 * peak, "seed {seed}, implicit {}: at rest: {late:e} against a peak of {peak:e}", k == 0);
+            n[k] += substeps;
+            height[k] += y / 4.0;
+            objects[k] += objs;
+        }
+    }
+    assert!(3 * n[0] < n[1], "{} substeps against the explicit step's {}", n[0], n[1]);
+    assert!((height[0] - height[1]).abs() < 10.0, "mean pile height {:.1} against {:.1}", height[0], height[1]);
+    assert!(objects[0].abs_diff(objects[1]) * 10 <= objects[1], "{} objects against {}", objects[0], objects[1]);
+}
+
+#[test]
+fn a_dropped_blob_comes_to_rest_without_jitter_growth() {
+    let s = isoblob_sim::embedded::embedded("drop-blob").unwrap().unwrap();
+    let mut w = world(&implicit(s));
+    let mut ke = Vec::new();
+    for _ in 0..1500 {
+        ke.push(w.step().kinetic_energy);
+    }
+    let peak = ke.iter().copied().fold(0.0, f64::max);
+    let late = |a: usize, b: usize| ke[a..b].iter().copied().fold(0.0, f64::max);
+    assert!(peak > 1e4, "it fell: peak kinetic energy {peak}");
+    assert!(late(600, 700) < 1e-6 * peak, "at rest by 10 s: {} vs peak {peak}", late(600, 700));
+    assert!(late(1400, 1500) <= late(600, 700).max(1e-12 * peak), "no jitter growth: {} then {}", late(600, 700), late(1400, 1500));
+    let f = w.frame();
+    let y = f.primitives.pos[0].y;
+    assert!(y > 30.0 && y < 40.0, "rests on the floor, slightly squashed: centre at {y}");
+    assert!(f.contacts.iter().any(|c| c.with == Touching::Obstacle));
+}

@@ -34,7 +34,12 @@ pub struct Couplings {
     /// `(j, s_j)`, body indices.
     members: Vec<(u32, f64)>,
     coeff: Vec<f64>,
-    precond: Vec<[f64; 3]>,
+    /// The 2x2 diagonal blocks of `A` (xx, xy, yy), also the block-Jacobi preconditioner.
+    diagonal: Vec<[f64; 3]>,
+    /// The off-diagonal blocks of `A`, row by row: `(column, block)` in the order the
+    /// couplings first reach them (assembled once a solve, so that an iteration reads each
+    /// block once instead of every coupling's members twice).
+    rows: Vec<Vec<(u32, [f64; 3])>>,
     r: Vec<DVec2>,
     z: Vec<DVec2>,
     p: Vec<DVec2>,
@@ -102,14 +107,56 @@ impl Couplings {
         }
     }
 
-    /// `y = A x`.
-    fn apply(&self, mass: &[f64], x: &[DVec2], y: &mut [DVec2]) {
-        for ((y, &m), &x) in y.iter_mut().zip(mass).zip(x) {
-            *y = x * m;
+    /// `y = A x`, from the assembled blocks.
+    fn apply(&self, x: &[DVec2], y: &mut [DVec2]) {
+        for (a, y) in y.iter_mut().enumerate() {
+            let mut sum = times(&self.diagonal[a], x[a]);
+            for (b, block) in &self.rows[a] {
+                sum += times(block, x[*b as usize]);
+            }
+            *y = sum;
+        }
+    }
+
+    /// Assembles `A`'s blocks: the masses, and each coupling's `c g g^T` over the pairs of its
+    /// nodes (`i` with weight 1, its members with `-s_j`).
+    fn assemble(&mut self, mass: &[f64]) {
+        self.diagonal.clear();
+        self.diagonal.extend(mass.iter().map(|&m| [m, 0.0, m]));
+        if self.rows.len() < mass.len() {
+            self.rows.resize_with(mass.len(), Vec::new);
+        }
+        for row in &mut self.rows[..mass.len()] {
+            row.clear();
         }
         for l in 0..self.len() {
-            let c = self.coeff[l] * self.project(l, x);
-            self.spread(l, c, y);
+            let (nrm, c) = (self.normal[l], self.coeff[l]);
+            let (start, end) = (self.range[l].0 as usize, self.range[l].1 as usize);
+            let node = |k: usize| if k == 0 { (self.body[l], 1.0) } else { let (j, s) = self.members[start + k - 1]; (j, -s) };
+            let nodes = end - start + 1;
+            for ka in 0..nodes {
+                let (a, wa) = node(ka);
+                for kb in 0..nodes {
+                    let (b, wb) = node(kb);
+                    let w = wa * wb * c;
+                    let block = [w * nrm.x * nrm.x, w * nrm.x * nrm.y, w * nrm.y * nrm.y];
+                    let target = if a == b {
+                        &mut self.diagonal[a as usize]
+                    } else {
+                        let row = &mut self.rows[a as usize];
+                        match row.iter().position(|(col, _)| *col == b) {
+                            Some(at) => &mut row[at].1,
+                            None => {
+                                row.push((b, [0.0; 3]));
+                                &mut row.last_mut().expect("just pushed").1
+                            }
+                        }
+                    };
+                    for (t, v) in target.iter_mut().zip(block) {
+                        *t += v;
+                    }
+                }
+            }
         }
     }
 
@@ -127,23 +174,8 @@ impl Couplings {
             let c = -h * h * self.kappa[l] * self.project(l, vel);
             self.spread(l, c, &mut r);
         }
-        // block-Jacobi preconditioner: the 2x2 diagonal blocks of A, (xx, xy, yy)
-        self.precond.clear();
-        self.precond.extend(mass.iter().map(|&m| [m, 0.0, m]));
-        for l in 0..self.len() {
-            let (nrm, c) = (self.normal[l], self.coeff[l]);
-            let add = |b: &mut [f64; 3], w: f64| {
-                b[0] += w * nrm.x * nrm.x;
-                b[1] += w * nrm.x * nrm.y;
-                b[2] += w * nrm.y * nrm.y;
-            };
-            add(&mut self.precond[self.body[l] as usize], c);
-            let (a, b) = self.range[l];
-            for k in a as usize..b as usize {
-                let (j, s) = self.members[k];
-                add(&mut self.precond[j as usize], c * s * s);
-            }
-        }
+        self.assemble(mass);
+        // block-Jacobi preconditioner: the inverse of A's 2x2 diagonal blocks
         let precondition = |b: &[f64; 3], v: DVec2| {
             let det = b[0] * b[2] - b[1] * b[1];
             DVec2::new(b[2] * v.x - b[1] * v.y, b[0] * v.y - b[1] * v.x) / det
@@ -152,7 +184,7 @@ impl Couplings {
         dv.resize(n, DVec2::ZERO);
         let (mut z, mut p, mut ap) = (std::mem::take(&mut self.z), std::mem::take(&mut self.p), std::mem::take(&mut self.ap));
         z.clear();
-        z.extend(self.precond.iter().zip(&r).map(|(b, &v)| precondition(b, v)));
+        z.extend(self.diagonal.iter().zip(&r).map(|(b, &v)| precondition(b, v)));
         p.clear();
         p.extend_from_slice(&z);
         ap.clear();
@@ -162,12 +194,12 @@ impl Couplings {
         let goal = rz * SOLVE_TOLERANCE * SOLVE_TOLERANCE;
         let mut iterations = 0;
         while rz > goal && rz > 0.0 && iterations < MAX_ITERATIONS {
-            self.apply(mass, &p, &mut ap);
+            self.apply(&p, &mut ap);
             let alpha = rz / dot(&p, &ap);
             for k in 0..n {
                 dv[k] += p[k] * alpha;
                 r[k] -= ap[k] * alpha;
-                z[k] = precondition(&self.precond[k], r[k]);
+                z[k] = precondition(&self.diagonal[k], r[k]);
             }
             let rz_next = dot(&r, &z);
             let beta = rz_next / rz;
@@ -180,6 +212,11 @@ impl Couplings {
         (self.r, self.z, self.p, self.ap) = (r, z, p, ap);
         iterations
     }
+}
+
+/// `B v` for a symmetric 2x2 block `B` = (xx, xy, yy).
+fn times(b: &[f64; 3], v: DVec2) -> DVec2 {
+    DVec2::new(b[0] * v.x + b[1] * v.y, b[1] * v.x + b[2] * v.y)
 }
 
 #[cfg(test)]
@@ -229,7 +266,7 @@ mod tests {
         let its = c.solve(&mass, &vel, &force, DVec2::new(0.0, -9.8), h, &mut dv);
         assert!(its < MAX_ITERATIONS);
         let mut a_dv = vec![DVec2::ZERO; 3];
-        c.apply(&mass, &dv, &mut a_dv);
+        c.apply(&dv, &mut a_dv);
         let mut b: Vec<DVec2> = force.iter().zip(&mass).map(|(&f, &m)| (f + DVec2::new(0.0, -9.8) * m) * h).collect();
         for l in 0..c.len() {
             let s = -h * h * c.kappa[l] * c.project(l, &vel);

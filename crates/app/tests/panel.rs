@@ -203,4 +203,14 @@ fn the_statistics_show_what_each_stability_bound_asked() {
     let text = format!("stiffness {}, damping {}, CFL {}", b.stiffness, b.damping, b.cfl);
     assert!(h.query_by_label(&text).is_some(), "no {text:?} in the statistics");
     assert!(h.query_by_label("substeps asked").is_some());
+    // the rain takes the implicit solve: the CFL bound alone, and the solve's iterations
+    let mut h = harness("rain-250");
+    h.run_steps(3);
+    h.get_by_label("Pause").click();
+    h.run_steps(2);
+    let m = h.state().app.world().frame().metrics;
+    assert_eq!((m.bounds.stiffness, m.bounds.damping), (0, 0));
+    assert!(m.solve_iterations >= 1, "the solve ran: {m:?}");
+    let text = format!("CFL {}, stiff forces implicit ({} iterations)", m.bounds.cfl, m.solve_iterations);
+    assert!(h.query_by_label(&text).is_some(), "no {text:?} in the statistics");
 }

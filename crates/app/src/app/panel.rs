@@ -217,7 +217,7 @@ fn statistics_rows(state: &AppState) -> Vec<(&'static str, String)> {
         ("simulation", format!("{:.2} ms/step, {:.1} steps/frame", s.step_ms.mean(), s.steps_per_frame.mean())),
         ("rendering (CPU)", format!("{:.2} ms world, {:.2} ms UI", s.prepare_ms.mean(), s.ui_ms.mean())),
         ("step", format!("{} ({:.1} s), {} substeps", state.scene_steps(), state.time(), m.substeps)),
-        ("substeps asked", substeps_asked(state.world().scene().substeps.is_some(), &m.bounds)),
+        ("substeps asked", substeps_asked(state.world().scene(), m)),
         ("primitives", format!("{} + {} bulges", f.bodies, f.primitives.len() - f.bodies)),
         ("objects", f.objects.len().to_string()),
         ("field evals/seed", format!("{:.2} mean, {} max", m.evals_per_seed_mean, m.evals_per_seed_max)),
@@ -227,10 +227,14 @@ fn statistics_rows(state: &AppState) -> Vec<(&'static str, String)> {
 }
 
 /// What each stability bound asked of the last step (the step takes the largest), unless the
-/// scene fixes the count.
-fn substeps_asked(fixed: bool, b: &isoblob_sim::SubstepBounds) -> String {
-    if fixed {
+/// scene fixes the count; under the implicit solve only the CFL bound is left, and the solve's
+/// iterations show instead.
+fn substeps_asked(scene: &isoblob_sim::Scene, m: &isoblob_sim::StepMetrics) -> String {
+    let b = &m.bounds;
+    if scene.substeps.is_some() {
         "fixed by the scene".to_string()
+    } else if scene.solver.implicit {
+        format!("CFL {}, stiff forces implicit ({} iterations)", b.cfl, m.solve_iterations)
     } else {
         format!("stiffness {}, damping {}, CFL {}", b.stiffness, b.damping, b.cfl)
     }

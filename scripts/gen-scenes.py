@@ -56,6 +56,8 @@ def write(name, desc, prims, blend):
         f'    name: "{name}",',
         f'    description: "{desc}",',
         "    obstacles: [Box, Funnel(())],",
+        "    // like masses in a pile: the stiff forces by the implicit solve (substeps: the CFL bound's)",
+        "    solver: (implicit: true),",
         "    materials: [",
         f'        (name: "water", color: (0.22, 0.52, 0.92), blend_self: {blend}),',
         "    ],",

@@ -243,9 +243,12 @@ fn the_substeps_are_the_largest_stability_bound() {
     assert!(m.bounds.damping <= m.bounds.stiffness, "{:?}", m.bounds);
     assert_eq!(m.substeps, m.bounds.stiffness.max(m.bounds.damping).max(m.bounds.cfl).max(1));
     let free_fall = m.bounds.damping;
-    // a funnel filling up: every step takes the largest bound (capped), and the contact load
-    // of the pile raises the damping bound above the free fall's
-    let mut w = embedded_world("funnel-18-high");
+    // a funnel filling up under the explicit step (the funnels take the implicit solve, whose
+    // only bound is the CFL one): every step takes the largest bound (capped), and the contact
+    // load of the pile raises the damping bound above the free fall's
+    let mut funnel = isoblob_sim::embedded::resolve("funnel-18-high").unwrap();
+    funnel.solver.implicit = false;
+    let mut w = world(&funnel);
     let cap = w.scene().solver.max_substeps;
     let mut damping_max = 0;
     for _ in 0..240 {

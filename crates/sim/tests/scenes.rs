@@ -51,6 +51,8 @@ fn a_pile_at_rest_reuses_its_neighbour_lists() {
     for (mode, most) in [(VolumeMode::Off, 0.1), (VolumeMode::Controlled, 1.0)] {
         let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
         s.volume.mode = mode;
+        // the explicit step, for its several substeps a step (the scene's implicit solve takes one)
+        s.solver.implicit = false;
         let mut w = world(&s);
         for _ in 0..600 {
             w.step();
@@ -86,6 +88,8 @@ fn twins(s: &isoblob_sim::Scene, steps: usize) -> (World, World) {
 #[test]
 fn reuse_surface_migrates_a_resting_pile_less_often() {
     let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
+    // carrying the pieces between substeps is the explicit step's (the implicit solve takes one)
+    s.solver.implicit = false;
     s.solver.reuse_surface = true;
     let (mut a, mut b) = twins(&s, 600);
     let (mut passes, mut substeps) = (0u64, 0u64);
@@ -270,8 +274,8 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x234c863cfb089d99),
-    ("funnel-36-high", VolumeMode::Paper, 0xccfa3ed888326f55),
+    ("funnel-36-high", VolumeMode::Controlled, 0x88693a946a4fa7a5),
+    ("funnel-36-high", VolumeMode::Paper, 0xa7c885c5fb773c05),
     ("clay", VolumeMode::Controlled, 0xa8e042489562c9e2),
 ];
 
@@ -279,13 +283,13 @@ const PINNED: &[(&str, u64)] = &[
     ("drop-blob", 0xfb2989685cc59fc7),
     ("oil-water", 0xce840485ded15f5e),
     ("clay", 0xdaed9c9c52ae3c54),
-    ("funnel-4-low", 0x22dbdec8b4bec647),
-    ("funnel-4-medium", 0x045c5f4179fb6ebb),
-    ("funnel-4-high", 0xee2f2cee893b3225),
-    ("funnel-18-low", 0x68f88f15dd662081),
-    ("funnel-18-medium", 0x0156cf04c760a929),
-    ("funnel-18-high", 0x78ba8452cc030fd4),
-    ("funnel-36-low", 0x249367d94b3fb1e8),
-    ("funnel-36-medium", 0xc334452aa762c2b9),
-    ("funnel-36-high", 0x896624a47bb158fd),
+    ("funnel-4-low", 0x0c1751f0e673dbbd),
+    ("funnel-4-medium", 0x54c3b71333fd8615),
+    ("funnel-4-high", 0xd7de25dc6c768269),
+    ("funnel-18-low", 0x56adb1d749f69fa8),
+    ("funnel-18-medium", 0xae7a65691946968d),
+    ("funnel-18-high", 0x9254e2e84a787678),
+    ("funnel-36-low", 0x3395384f68b57800),
+    ("funnel-36-medium", 0x01c1458097c4d42a),
+    ("funnel-36-high", 0x2a3b89453e0674be),
 ];

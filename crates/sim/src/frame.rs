@@ -91,6 +91,9 @@ pub struct StepMetrics {
     /// The most conjugate-gradient iterations one substep's implicit solve took (0 without
     /// `solver.implicit`).
     pub solve_iterations: u32,
+    /// Whether the step held its bulges instead of running the bulge update (see
+    /// `World::hold_bulges`).
+    pub bulges_held: bool,
 }
 
 /// The substep counts of the bounds `World` takes the largest of (capped by

@@ -77,6 +77,9 @@ pub struct SavedController {
     pub object: u32,
     pub gain: f64,
     pub sensitivity: f64,
+    /// The last bulge update's goal area (0: none; files written before session 12 have none).
+    #[serde(default)]
+    pub goal: f64,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -151,7 +154,7 @@ impl World {
             primitives,
             objects: self.objects.iter().map(|o| SavedObject { id: o.id, area: o.area, primitives: o.bodies.iter().map(|&i| p.id[i as usize]).collect() }).collect(),
             seeds,
-            controllers: self.controllers.iter().map(|(object, c)| SavedController { object, gain: c.gain, sensitivity: c.sensitivity }).collect(),
+            controllers: self.controllers.iter().map(|(object, c)| SavedController { object, gain: c.gain, sensitivity: c.sensitivity, goal: c.goal }).collect(),
         }
     }
 
@@ -250,8 +253,8 @@ impl World {
             w.core_rate[i] = p.core_rate;
         }
         for c in &state.controllers {
-            if fin(c.gain) && fin(c.sensitivity) {
-                w.controllers.insert(c.object, Controller { gain: c.gain, sensitivity: c.sensitivity });
+            if fin(c.gain) && fin(c.sensitivity) && fin(c.goal) {
+                w.controllers.insert(c.object, Controller { gain: c.gain, sensitivity: c.sensitivity, goal: c.goal.max(0.0) });
             }
         }
         w.refresh_frame();

@@ -164,11 +164,14 @@ pub struct Controller {
     pub gain: f64,
     /// Measured `dA/dg` divided by the object's total fan loss.
     pub sensitivity: f64,
+    /// The area the last bulge update steered the object to (0 where that update placed it no
+    /// bulge): what a held step checks it against (see `World::hold_bulges`).
+    pub goal: f64,
 }
 
 impl Default for Controller {
     fn default() -> Self {
-        Controller { gain: INITIAL_GAIN, sensitivity: INITIAL_SENSITIVITY }
+        Controller { gain: INITIAL_GAIN, sensitivity: INITIAL_SENSITIVITY, goal: 0.0 }
     }
 }
 
@@ -199,6 +202,18 @@ impl Controllers {
             }
         };
         &mut self.0[k].1
+    }
+
+    pub fn get(&self, id: u32) -> Option<&Controller> {
+        self.0.binary_search_by_key(&id, |e| e.0).ok().map(|k| &self.0[k].1)
+    }
+
+    /// Forgets every controller's goal (a bulge update sets those of the objects it places
+    /// bulges on).
+    pub fn clear_goals(&mut self) {
+        for (_, c) in &mut self.0 {
+            c.goal = 0.0;
+        }
     }
 
     pub fn get_mut(&mut self, id: u32) -> Option<&mut Controller> {

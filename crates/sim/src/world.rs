@@ -76,6 +76,10 @@ use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 /// Bound on `(h omega)^2 + 2 h gamma` of a substep (3/4 of the stability limit 4 of symplectic
 /// Euler with explicit damping): the damping bound `n_damp` of `choose_substeps`.
 pub const DAMPED_BUDGET: f64 = 3.0;
+/// Fastest anything may approach a body, in radii of influence a second, for a step to hold
+/// its bulges (see `World::hold_bulges`): 10 units/s for R = 80, where a resting
+/// `funnel-36-high` moves at 0.5 (median) to 2.6 (the fastest) and a collision at hundreds.
+pub const HOLD_SPEED: f64 = 0.125;
 
 /// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
 pub const CLEARANCE: f64 = 0.05;
@@ -336,7 +340,10 @@ impl World {
                 // the bulge update comes last: the step ends on the areas it put back
                 let bulges = update && k + 1 == n;
                 if k == 0 || bulges || !self.solver.reuse_surface {
-                    self.surface(bulges, self.solver.track, true, &mut m);
+                    let held = bulges && self.hold_bulges(&mut m);
+                    if !held {
+                        self.surface(bulges, self.solver.track, true, &mut m);
+                    }
                     self.surfaced.fill(k);
                 } else {
                     self.surface_moving(k, k + 1 == n, h, &mut m);
@@ -429,6 +436,47 @@ impl World {
         let toward = |x: f64, on: bool| if on { (x + rate).min(1.0) } else { (x - rate).max(0.0) };
         self.fade_paper = toward(self.fade_paper, self.mode == VolumeMode::Paper);
         self.fade_controlled = toward(self.fade_controlled, self.mode == VolumeMode::Controlled);
+    }
+
+    /// In `controlled` mode (faded in), a step in which nothing approaches any body faster than
+    /// `HOLD_SPEED` (its closing speed, see `closing`; automatic substeps) first migrates with the bulges it carries, which ride with their parents; if then every
+    /// object is within `volume.tolerance` of the goal the last bulge update set it (its rest
+    /// area where that update gave it no bulge, if it is one primitive; or over its goal with a
+    /// gain of 0, which bulges can not take down), the step keeps those
+    /// bulges and their gains and skips the bulge update (returns true). A resting pile then
+    /// migrates as without volume preservation, its seeds keeping their rigid roots, with the
+    /// bulges' terms in its evaluations. An object of several primitives that has no goal
+    /// (the update gave it no bulge) holds the step only while none of its seeds is squashed:
+    /// what it lost is not known without the bulge-free pass, and without a squashed seed it
+    /// has no site. (Session 9 tried holding under the explicit step, deciding on the
+    /// areas alone: the areas alternated and the piles kept 3 to 10 times the kinetic energy.)
+    fn hold_bulges(&mut self, m: &mut StepMetrics) -> bool {
+        if self.fade_controlled < 1.0 || self.fade_paper > 0.0 || self.prims.len() == self.bodies {
+            return false;
+        }
+        // the closing speeds of the step (`choose_substeps`): a blob sliding along the floor,
+        // which nothing stops (there is no friction), approaches nothing
+        if self.scene.substeps.is_some() || (0..self.bodies).any(|i| self.closing.speed[i] > HOLD_SPEED * self.prims.radius[i]) {
+            return false;
+        }
+        self.surface(false, self.solver.track, true, m);
+        let (n, tolerance, scratch) = (self.n_seeds, self.volume.tolerance, &mut self.area_scratch);
+        let held = self.objects.iter().all(|o| {
+            let controller = self.controllers.get(o.id).filter(|c| c.goal > 0.0);
+            let goal = match controller {
+                Some(c) => c.goal,
+                None if o.bodies.len() == 1 => self.rest_share[o.bodies[0] as usize],
+                // no site without a squashed seed: the update would give it no bulge either
+                None => return o.bodies.iter().all(|&i| self.seeds[i as usize * n..(i as usize + 1) * n].iter().all(|s| !s.squashed())),
+            };
+            let area = scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &o.bodies);
+            // over its goal with a gain of 0 (it falls by at most 30% a pass, so below 1e-6),
+            // the update could not bring it nearer either
+            let spent = controller.is_some_and(|c| c.gain < 1e-6) && area > goal;
+            spent || (area - goal).abs() <= tolerance * goal
+        });
+        m.bulges_held = held;
+        held
     }
 
     /// Whether bulges exist or may be placed this step.
@@ -669,6 +717,7 @@ impl World {
         per_object.clear();
         let t = Instant::now();
         let n = self.n_seeds;
+        self.controllers.clear_goals();
         self.sites.clear();
         // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
         let merge = self.fade_paper <= 0.0;
@@ -733,6 +782,9 @@ impl World {
             // restores that: chasing it drove gains to MAX_GAIN and strengths toward
             // MAX_STRENGTH in the rain's piles
             let goal = if bodies.len() > 1 { rest.min(area0 + loss) } else { rest };
+            if fc > 0.0 {
+                self.controllers.get_or_insert(obj).goal = area0 + fc * (goal - area0);
+            }
             per_object.push(ObjectBulges { object: obj, index, first, end: self.prims.len(), loss, area0, goal });
             k = e;
         }

@@ -276,7 +276,7 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
     ("funnel-36-high", VolumeMode::Controlled, 0x88693a946a4fa7a5),
     ("funnel-36-high", VolumeMode::Paper, 0xa7c885c5fb773c05),
-    ("clay", VolumeMode::Controlled, 0xa8e042489562c9e2),
+    ("clay", VolumeMode::Controlled, 0x187d7c9e7b811aaf),
 ];
 
 const PINNED: &[(&str, u64)] = &[

@@ -204,3 +204,35 @@ fn a_fused_object_does_not_chase_the_area_it_lost_to_blending() {
     // chasing the rest area, the strongest reached 0.14 here (session 3's controller)
     assert!(strongest < 0.05, "its bulges stay weak: strongest {strongest}");
 }
+
+/// A resting pile holds its bulges (`World::hold_bulges`): most steps at rest skip the bulge
+/// update and migrate about as often as without volume preservation, each object still within
+/// `volume.tolerance` of its goal; no step holds while the pile lands.
+#[test]
+fn a_resting_pile_holds_its_bulges_within_tolerance() {
+    let run = |mode| {
+        let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
+        s.volume.mode = mode;
+        let mut w = world(&s);
+        let (mut held_landing, mut held, mut evals, mut worst) = (0, 0, Vec::new(), 0.0f64);
+        for step in 0..900 {
+            let m = *w.step();
+            if step < 240 {
+                held_landing += m.bulges_held as u32;
+            } else {
+                held += m.bulges_held as u32;
+                evals.push(m.field_evals);
+                worst = worst.max(m.area_error_max);
+            }
+        }
+        evals.sort_unstable();
+        (held_landing, held, evals[evals.len() / 2], worst)
+    };
+    let (landing, held, evals, worst) = run(VolumeMode::Controlled);
+    let (_, held_off, evals_off, _) = run(VolumeMode::Off);
+    assert_eq!(landing, 0, "no step holds while the pile lands");
+    assert_eq!(held_off, 0, "nothing to hold without volume preservation");
+    assert!(held >= 330, "{held} of 660 resting steps held");
+    assert!(evals * 10 <= evals_off * 12, "median evaluations a resting step {evals} against {evals_off} without volume preservation");
+    assert!(worst <= 0.005, "area_error_max at rest {worst}");
+}

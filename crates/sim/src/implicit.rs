@@ -56,12 +56,9 @@ impl Couplings {
         self.members.clear();
     }
 
-    pub fn len(&self) -> usize {
+    /// The number of couplings.
+    fn len(&self) -> usize {
         self.body.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.body.is_empty()
     }
 
     /// Adds a coupling of body `i` along `normal` (the direction its force pushes `i`) with

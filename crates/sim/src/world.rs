@@ -439,17 +439,18 @@ impl World {
     }
 
     /// In `controlled` mode (faded in), a step in which nothing approaches any body faster than
-    /// `HOLD_SPEED` (its closing speed, see `closing`; automatic substeps) first migrates with the bulges it carries, which ride with their parents; if then every
-    /// object is within `volume.tolerance` of the goal the last bulge update set it (its rest
-    /// area where that update gave it no bulge, if it is one primitive; or over its goal with a
-    /// gain of 0, which bulges can not take down), the step keeps those
-    /// bulges and their gains and skips the bulge update (returns true). A resting pile then
-    /// migrates as without volume preservation, its seeds keeping their rigid roots, with the
-    /// bulges' terms in its evaluations. An object of several primitives that has no goal
-    /// (the update gave it no bulge) holds the step only while none of its seeds is squashed:
-    /// what it lost is not known without the bulge-free pass, and without a squashed seed it
-    /// has no site. (Session 9 tried holding under the explicit step, deciding on the
-    /// areas alone: the areas alternated and the piles kept 3 to 10 times the kinetic energy.)
+    /// `HOLD_SPEED` (its closing speed, see `closing`; automatic substeps) first migrates with
+    /// the bulges it carries, which ride with their parents. If then every object is within
+    /// `volume.tolerance` of the goal the last bulge update set it (its rest area where that
+    /// update gave it no bulge, if it is one primitive), or over its goal with a spent gain
+    /// (bulges cannot take an area down), the step keeps those bulges and their gains and skips
+    /// the bulge update (returns true). A resting pile then migrates as without volume
+    /// preservation, its seeds keeping their rigid roots, with the bulges' terms in its
+    /// evaluations. An object of several primitives that has no goal (the update gave it no
+    /// bulge) holds the step only while none of its seeds is squashed: what it lost is not known
+    /// without the bulge-free pass, and without a squashed seed it has no site. (Session 9 tried
+    /// holding under the explicit step, deciding on the areas alone: the areas alternated and
+    /// the piles kept 3 to 10 times the kinetic energy.)
     fn hold_bulges(&mut self, m: &mut StepMetrics) -> bool {
         if self.fade_controlled < 1.0 || self.fade_paper > 0.0 || self.prims.len() == self.bodies {
             return false;

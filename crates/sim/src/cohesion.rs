@@ -16,6 +16,18 @@ pub const CORE_STIFFNESS: f64 = 4.0;
 /// The core starts at this fraction of the rest distance.
 pub const CORE_START: f64 = 0.5;
 
+/// The pull's fade toward the cutoff: 1 up to 60% of the way from `rest` to `cutoff`, then a
+/// smoothstep down to 0 at `cutoff`.
+fn taper(d: f64, rest: f64, cutoff: f64) -> f64 {
+    let fade_start = rest + 0.6 * (cutoff - rest);
+    if d <= fade_start {
+        1.0
+    } else {
+        let x = (d - fade_start) / (cutoff - fade_start);
+        1.0 - x * x * (3.0 - 2.0 * x)
+    }
+}
+
 /// Pair force magnitude (positive pulls the pair together) at distance `d`, closing speed
 /// `-ds/dt = v_sep` (positive when separating), for combined material parameters.
 pub fn pair_force(d: f64, v_sep: f64, rest: f64, cutoff: f64, m: &Material) -> f64 {
@@ -25,13 +37,7 @@ pub fn pair_force(d: f64, v_sep: f64, rest: f64, cutoff: f64, m: &Material) -> f
     let c = m.cohesion;
     let e = d - rest;
     let mut f = c.stiffness * e;
-    let fade_start = rest + 0.6 * (cutoff - rest);
-    let taper = if d <= fade_start {
-        1.0
-    } else {
-        let x = (d - fade_start) / (cutoff - fade_start);
-        1.0 - x * x * (3.0 - 2.0 * x)
-    };
+    let taper = taper(d, rest, cutoff);
     if e > 0.0 {
         f = f.min(c.max_force) * taper;
     }
@@ -49,13 +55,7 @@ pub fn pair_stiffness(d: f64, rest: f64, cutoff: f64, m: &Material) -> (f64, f64
         return (0.0, 0.0);
     }
     let c = m.cohesion;
-    let fade_start = rest + 0.6 * (cutoff - rest);
-    let taper = if d <= fade_start {
-        1.0
-    } else {
-        let x = (d - fade_start) / (cutoff - fade_start);
-        1.0 - x * x * (3.0 - 2.0 * x)
-    };
+    let taper = taper(d, rest, cutoff);
     let e = d - rest;
     let mut k = if e <= 0.0 { c.stiffness } else if c.stiffness * e < c.max_force { c.stiffness * taper } else { 0.0 };
     if d < CORE_START * rest {

@@ -1,11 +1,10 @@
 //! The implicit solve of the stiff forces (`solver.implicit`, see `isoblob_sim::implicit`):
-//! it keeps momentum, lands a rain at rest with only the CFL bound's substeps, and a dropped
-//! blob comes to rest as under the explicit step.
+//! it keeps momentum and lands a rain at rest with only the CFL bound's substeps (a dropped
+//! blob's coming to rest is tested under both steps in `physics.rs`).
 
 mod common;
 
 use common::*;
-use isoblob_sim::contact::Touching;
 use isoblob_sim::material::Blend;
 use isoblob_sim::{Scene, World, WorldOptions};
 
@@ -81,23 +80,4 @@ fn a_rain_lands_at_rest_on_the_cfl_substeps_alone() {
     assert!(3 * n[0] < n[1], "{} substeps against the explicit step's {}", n[0], n[1]);
     assert!((height[0] - height[1]).abs() < 10.0, "mean pile height {:.1} against {:.1}", height[0], height[1]);
     assert!(objects[0].abs_diff(objects[1]) * 10 <= objects[1], "{} objects against {}", objects[0], objects[1]);
-}
-
-#[test]
-fn a_dropped_blob_comes_to_rest_without_jitter_growth() {
-    let s = isoblob_sim::embedded::embedded("drop-blob").unwrap().unwrap();
-    let mut w = world(&implicit(s));
-    let mut ke = Vec::new();
-    for _ in 0..1500 {
-        ke.push(w.step().kinetic_energy);
-    }
-    let peak = ke.iter().copied().fold(0.0, f64::max);
-    let late = |a: usize, b: usize| ke[a..b].iter().copied().fold(0.0, f64::max);
-    assert!(peak > 1e4, "it fell: peak kinetic energy {peak}");
-    assert!(late(600, 700) < 1e-6 * peak, "at rest by 10 s: {} vs peak {peak}", late(600, 700));
-    assert!(late(1400, 1500) <= late(600, 700).max(1e-12 * peak), "no jitter growth: {} then {}", late(600, 700), late(1400, 1500));
-    let f = w.frame();
-    let y = f.primitives.pos[0].y;
-    assert!(y > 30.0 && y < 40.0, "rests on the floor, slightly squashed: centre at {y}");
-    assert!(f.contacts.iter().any(|c| c.with == Touching::Obstacle));
 }

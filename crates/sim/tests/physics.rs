@@ -184,20 +184,25 @@ fn momentum_is_conserved_in_an_isolated_two_object_collision() {
 
 #[test]
 fn a_blob_dropped_on_the_floor_comes_to_rest_without_jitter_growth() {
-    let mut w = embedded_world("drop-blob");
-    let mut ke = Vec::new();
-    for _ in 0..1500 {
-        ke.push(w.step().kinetic_energy);
+    // under the scene's explicit step and under the implicit solve
+    for implicit in [false, true] {
+        let mut s = isoblob_sim::embedded::resolve("drop-blob").unwrap();
+        s.solver.implicit = implicit;
+        let mut w = world(&s);
+        let mut ke = Vec::new();
+        for _ in 0..1500 {
+            ke.push(w.step().kinetic_energy);
+        }
+        let peak = ke.iter().copied().fold(0.0, f64::max);
+        let late = |a: usize, b: usize| ke[a..b].iter().copied().fold(0.0, f64::max);
+        assert!(peak > 1e4, "implicit {implicit}: it fell: peak kinetic energy {peak}");
+        assert!(late(600, 700) < 1e-6 * peak, "implicit {implicit}: at rest by 10 s: {} vs peak {peak}", late(600, 700));
+        assert!(late(1400, 1500) <= late(600, 700).max(1e-12 * peak), "implicit {implicit}: no jitter growth: {} then {}", late(600, 700), late(1400, 1500));
+        let f = w.frame();
+        let y = f.primitives.pos[0].y;
+        assert!(y > 30.0 && y < 40.0, "implicit {implicit}: rests on the floor, slightly squashed: centre at {y}");
+        assert!(f.contacts.iter().any(|c| c.with == Touching::Obstacle));
     }
-    let peak = ke.iter().copied().fold(0.0, f64::max);
-    let late = |a: usize, b: usize| ke[a..b].iter().copied().fold(0.0, f64::max);
-    assert!(peak > 1e4, "it fell: peak kinetic energy {peak}");
-    assert!(late(600, 700) < 1e-6 * peak, "at rest by 10 s: {} vs peak {peak}", late(600, 700));
-    assert!(late(1400, 1500) <= late(600, 700).max(1e-12 * peak), "no jitter growth: {} then {}", late(600, 700), late(1400, 1500));
-    let f = w.frame();
-    let y = f.primitives.pos[0].y;
-    assert!(y > 30.0 && y < 40.0, "rests on the floor, slightly squashed: centre at {y}");
-    assert!(f.contacts.iter().any(|c| c.with == Touching::Obstacle));
 }
 
 /// Two light blobs under one 1000 times denser, in a slot (the report's section 3b stack):

@@ -1,43 +1,8 @@
 //! The implicit solve of the stiff forces (`solver.implicit`, see `isoblob_sim::implicit`):
-//! it keeps momentum and lands a rain at rest with only the CFL bound's substeps (a dropped
-//! blob's coming to rest is tested under both steps in `physics.rs`).
+//! it lands a rain at rest with only the CFL bound's substeps (momentum and a dropped blob's
+//! coming to rest are tested under both steps in `physics.rs`).
 
-mod common;
-
-use common::*;
-use isoblob_sim::material::Blend;
 use isoblob_sim::{Scene, World, WorldOptions};
-
-fn implicit(mut s: Scene) -> Scene {
-    s.solver.implicit = true;
-    s
-}
-
-#[test]
-fn momentum_is_kept_to_the_solves_residual_in_an_isolated_collision() {
-    let mut s = free_scene(
-        vec![material("a", Blend::Never), material("b", Blend::Never)],
-        vec![blob(200.0, 350.0, 400.0, 30.0, "a"), blob(420.0, 370.0, -50.0, 0.0, "b"), blob(480.0, 375.0, -50.0, 0.0, "b")],
-    );
-    s.materials[1].blend_self = Blend::Always;
-    let mut w = world(&implicit(s));
-    let p0 = w.momentum();
-    let (mut touched, mut iterations) = (0, 0);
-    for _ in 0..300 {
-        let m = w.step();
-        assert_eq!((m.bounds.stiffness, m.bounds.damping), (0, 0), "no stiffness or damping bound under the implicit solve");
-        iterations = iterations.max(m.solve_iterations);
-        if !w.frame().contacts.is_empty() {
-            touched += 1;
-        }
-    }
-    assert!(touched > 5, "the objects collided ({touched} steps in contact)");
-    assert!(iterations > 1, "the solve iterated ({iterations})");
-    let v0 = w.frame().primitives.vel[0];
-    assert!(v0.x < 300.0, "the collision changed the first object's velocity: {v0}");
-    let rel = (w.momentum() - p0).length() / p0.length();
-    assert!(rel < 1e-6, "momentum drift {rel:e}");
-}
 
 /// Four rains of 64 blobs (seeds 1-4), each with the implicit solve and with the explicit step:
 /// the implicit one takes only the CFL bound's substeps (a quarter of the explicit step's here)

@@ -158,28 +158,39 @@ fn clay_fuses_only_when_pressed_past_its_threshold() {
     assert!(max_before <= 0.12 + 1e-12, "no fusion is recorded below the threshold ({max_before})");
 }
 
+/// Under the explicit step to rounding; under the implicit solve to its residual (every
+/// coupling's terms on its primitive and on its group sum to zero), which takes the place of
+/// the stiffness and damping bounds.
 #[test]
 fn momentum_is_conserved_in_an_isolated_two_object_collision() {
-    let mut s = free_scene(
-        vec![material("a", Blend::Never), material("b", Blend::Never)],
-        vec![blob(200.0, 350.0, 400.0, 30.0, "a"), blob(420.0, 370.0, -50.0, 0.0, "b"), blob(480.0, 375.0, -50.0, 0.0, "b")],
-    );
-    s.materials[1].blend_self = Blend::Always;
-    let mut w = world(&s);
-    let p0 = w.momentum();
-    let mut touched = 0;
-    for _ in 0..300 {
-        w.step();
-        if !w.frame().contacts.is_empty() {
-            touched += 1;
+    for (implicit, drift) in [(false, 1e-9), (true, 1e-6)] {
+        let mut s = free_scene(
+            vec![material("a", Blend::Never), material("b", Blend::Never)],
+            vec![blob(200.0, 350.0, 400.0, 30.0, "a"), blob(420.0, 370.0, -50.0, 0.0, "b"), blob(480.0, 375.0, -50.0, 0.0, "b")],
+        );
+        s.materials[1].blend_self = Blend::Always;
+        s.solver.implicit = implicit;
+        let mut w = world(&s);
+        let p0 = w.momentum();
+        let (mut touched, mut iterations) = (0, 0);
+        for _ in 0..300 {
+            let m = w.step();
+            if implicit {
+                assert_eq!((m.bounds.stiffness, m.bounds.damping), (0, 0), "no stiffness or damping bound under the implicit solve");
+            }
+            iterations = iterations.max(m.solve_iterations);
+            if !w.frame().contacts.is_empty() {
+                touched += 1;
+            }
         }
+        let p = w.momentum();
+        assert!(touched > 5, "implicit {implicit}: the objects collided ({touched} steps in contact)");
+        assert_eq!(iterations > 1, implicit, "the solve iterated ({iterations}) only under the implicit solve");
+        let v0 = w.frame().primitives.vel[0];
+        assert!(v0.x < 300.0, "implicit {implicit}: the collision changed the first object's velocity: {v0}");
+        let rel = (p - p0).length() / p0.length();
+        assert!(rel < drift, "implicit {implicit}: momentum drift {rel:e} ({p0} -> {p})");
     }
-    let p = w.momentum();
-    assert!(touched > 5, "the objects collided ({touched} steps in contact)");
-    let v0 = w.frame().primitives.vel[0];
-    assert!(v0.x < 300.0, "the collision changed the first object's velocity: {v0}");
-    let rel = (p - p0).length() / p0.length();
-    assert!(rel < 1e-9, "momentum drift {rel:e} ({p0} -> {p})");
 }
 
 #[test]

@@ -87,3 +87,28 @@ fn bad_state_files_are_refused_naming_the_field() {
         assert!(msg.starts_with("s.json: ") && msg.contains(field), "{field}: {msg}");
     }
 }
+
+/// A resting pile holds its bulges against the goals of its last bulge update, which the state
+/// file keeps (a fused object's goal is not its rest area): the resumed run holds the same
+/// steps and ends on the same bits.
+#[test]
+fn a_saved_resting_pile_holds_the_same_steps() {
+    let s = scene("funnel-18-medium", VolumeMode::Controlled);
+    let mut first = World::new(&s, WorldOptions::default()).unwrap();
+    for _ in 0..600 {
+        first.step();
+    }
+    let dir = tmp("resting");
+    let path = dir.join("s.json");
+    save_state_file(&path, &first.save_state()).unwrap();
+    let mut resumed = load_state_file(&path).unwrap();
+    let (mut held, mut held_resumed) = (Vec::new(), Vec::new());
+    for _ in 0..60 {
+        held.push(first.step().bulges_held);
+        held_resumed.push(resumed.step().bulges_held);
+    }
+    assert!(held.iter().filter(|&&h| h).count() >= 20, "the pile holds: {held:?}");
+    assert_eq!(held_resumed, held);
+    assert_eq!(resumed.state_hash(), first.state_hash());
+    let _ = std::fs::remove_dir_all(&dir);
+}

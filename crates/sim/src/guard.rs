@@ -110,7 +110,7 @@ impl World {
 
     /// Stops a primitive after the guard gave up on it.
     pub(crate) fn stop_primitive(&mut self, i: usize) {
-        let i = if i < self.bodies { i } else { self.prims.bulge_of[i] as usize };
+        let i = self.prims.body_of(i);
         self.prims.vel[i] = DVec2::ZERO;
     }
 }

@@ -48,6 +48,15 @@ impl Clone for Primitives {
 }
 
 impl Primitives {
+    /// The body primitive that carries primitive `j`: `j` itself, or a bulge's parent (a bulge
+    /// moves with it and passes its reactions on to it).
+    pub fn body_of(&self, j: usize) -> usize {
+        match self.bulge_of[j] {
+            NONE => j,
+            parent => parent as usize,
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.pos.len()
     }

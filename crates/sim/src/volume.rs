@@ -194,7 +194,7 @@ impl Clone for Controllers {
 impl Controllers {
     /// Object `id`'s controller, made with the initial gain if it has none yet.
     pub fn get_or_insert(&mut self, id: u32) -> &mut Controller {
-        let k = match self.0.binary_search_by_key(&id, |e| e.0) {
+        let k = match self.position(id) {
             Ok(k) => k,
             Err(k) => {
                 self.0.insert(k, (id, Controller::default()));
@@ -204,8 +204,12 @@ impl Controllers {
         &mut self.0[k].1
     }
 
+    fn position(&self, id: u32) -> Result<usize, usize> {
+        self.0.binary_search_by_key(&id, |e| e.0)
+    }
+
     pub fn get(&self, id: u32) -> Option<&Controller> {
-        self.0.binary_search_by_key(&id, |e| e.0).ok().map(|k| &self.0[k].1)
+        self.position(id).ok().map(|k| &self.0[k].1)
     }
 
     /// Forgets every controller's goal (a bulge update sets those of the objects it places
@@ -217,7 +221,7 @@ impl Controllers {
     }
 
     pub fn get_mut(&mut self, id: u32) -> Option<&mut Controller> {
-        self.0.binary_search_by_key(&id, |e| e.0).ok().map(|k| &mut self.0[k].1)
+        self.position(id).ok().map(|k| &mut self.0[k].1)
     }
 
     pub fn insert(&mut self, id: u32, c: Controller) {

@@ -955,9 +955,7 @@ impl World {
         }
         for o in &self.outs {
             for &(j, f) in &o.reactions {
-                let j = j as usize;
-                let target = if j < self.bodies { j } else { self.prims.bulge_of[j] as usize };
-                self.forces[target] += f;
+                self.forces[self.prims.body_of(j as usize)] += f;
             }
         }
         let implicit = self.solver.implicit;
@@ -1014,14 +1012,9 @@ impl World {
     /// stiffness and damping as `contact_forces` left them; members that are bulges stand for
     /// their parents, which carry them).
     fn couple_pieces(&self, couplings: &mut Couplings) {
-        let (prims, bodies) = (&self.prims, self.bodies);
         for (i, o) in self.outs.iter().enumerate() {
             for p in &o.contacts.pieces {
-                let members = o.contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| {
-                    let j = j as usize;
-                    let body = if j < bodies { j } else { prims.bulge_of[j] as usize };
-                    (body as u32, fj / p.field)
-                });
+                let members = o.contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (self.prims.body_of(j as usize) as u32, fj / p.field));
                 let members = if let Touching::Object(_) = p.with { Some(members) } else { None };
                 couplings.push(i, p.normal, p.kappa, p.delta, members.into_iter().flatten());
             }

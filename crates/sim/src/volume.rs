@@ -100,7 +100,12 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, merge: bool, out: &mut Ve
                 fan += 0.5 * (s.t_eq * s.t_eq - s.t0 * s.t0).max(0.0);
                 len += 1;
             }
-            scratch.push((fan * dtheta, d * dtheta / r, k, len));
+            // a run that lost nothing (each seed at or past its equilibrium distance) would make
+            // bulges of strength 0 in either mode, which every evaluation near them still visits
+            // (session 13: in `funnel-36-low`, dozens of them on a fused object)
+            if fan > 0.0 {
+                scratch.push((fan * dtheta, d * dtheta / r, k, len));
+            }
         }
     }
     // (loss, first seed) is unique: the unstable sort orders as a stable one would, in place
@@ -288,6 +293,15 @@ mod tests {
         let dtheta = std::f64::consts::TAU / 60.0;
         assert!((out[0].fan - 0.5 * 10.0 * 0.5 * (1600.0 - 900.0) * dtheta).abs() < 1e-9);
         assert!((out[0].d - 0.5 * 10.0 * 10.0 * dtheta / 40.0).abs() < 1e-12);
+        // a squashed run that lost nothing (its seeds at their equilibrium distance): no sites
+        let mut pressed = seeds.clone();
+        for s in &mut pressed[40..50] {
+            *s = seed(40.0, 40.0, true);
+        }
+        out.clear();
+        find_sites(3, &pressed, 40.0, false, &mut out, &mut scratch);
+        assert!(out.is_empty(), "{out:?}");
+        find_sites(3, &seeds, 40.0, false, &mut out, &mut scratch);
         // nothing squashed, or everything: no sites
         let flat: Vec<Seed> = (0..60).map(|_| seed(40.0, 40.0, false)).collect();
         find_sites(0, &flat, 40.0, false, &mut out, &mut scratch);

@@ -487,12 +487,16 @@ impl World {
 
     /// One surface update: neighbours, seed migration (with the bulge update when asked),
     /// influence graph. `track` is the migrations' tracking step (`solver.track` in a step, 0
-    /// to converge fully); in the bulge update the second pass (bulges just placed) tracks
-    /// too, and the correction passes, whose areas steer the gains, converge fully. (Tracking
-    /// the second pass saves a quarter of `funnel-36-high`'s evaluations in `controlled` mode
-    /// with the same distribution of area errors; tracking the corrections as well saved 4%
-    /// more and doubled the worst single-step area error, 1.7% to 3.3%.) In a `substep` of a
-    /// step (not a bulge update), a seed whose root is rigid keeps it (see `migrate`).
+    /// to converge fully); in the bulge update the second pass (bulges just placed) and the
+    /// correction passes track too. (Tracking the second pass saves a quarter of
+    /// `funnel-36-high`'s evaluations in `controlled` mode with the same distribution of area
+    /// errors. Session 4 found that tracking the corrections as well saved 4% more and
+    /// doubled the worst single-step area error, 1.7% to 3.3%; under session 12's implicit
+    /// step it saves 16% of `funnel-36-high`'s evaluations over 900 steps with a worst step of
+    /// 0.96% against 1.23%, and a quarter of the landing `rain-1000`'s: a tracked seed lies
+    /// within about `|h''/h'| track^2 / 2`, 1e-5 R, of its root, far below what moves an area
+    /// by `volume.tolerance`.) In a `substep` of a step (not a bulge update), a seed whose
+    /// root is rigid keeps it (see `migrate`).
     fn surface(&mut self, bulge_update: bool, track: f64, substep: bool, m: &mut StepMetrics) {
         if bulge_update {
             self.prims.truncate(self.bodies);
@@ -752,16 +756,37 @@ impl World {
             let bodies: &[u32] = index.map_or(&[], |x| &self.objects[x].bodies);
             let rest: f64 = bodies.iter().map(|&i| self.rest_share[i as usize]).sum();
             let area0 = if fc > 0.0 { self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, bodies) } else { 0.0 };
+            let loss: f64 = self.sites[k..k + keep].iter().map(|s| s.fan).sum();
+            // the area the bulges restore: the rest area, or for an object of several primitives
+            // at most the squash they can see (bulge-free area plus the sites' fan loss). An
+            // object fused in flight lost area to blending, not to a squash, and no site
+            // restores that: chasing it drove gains to MAX_GAIN and strengths toward
+            // MAX_STRENGTH in the rain's piles
+            let goal = if bodies.len() > 1 { rest.min(area0 + loss) } else { rest };
+            let target = area0 + fc * (goal - area0);
+            if fc > 0.0 {
+                self.controllers.get_or_insert(obj).goal = target;
+            }
+            // In `controlled` mode an object at or over its goal without bulges gets none (they
+            // only add area), and its gain is spent (0, what the corrections would take it to at
+            // 30% a pass); so does one with a spent gain within tolerance below it (its bulges
+            // would have no strength). Until session 13 it took bulges at its gain and the
+            // corrections stepped that gain down in every pass, re-migrating its seeds and its
+            // neighbours' for no gain in area. (Skipping every object within tolerance below
+            // its goal left them at its edge, and no resting pile held its bulges.)
             let gain = self.controllers.get_or_insert(obj).gain;
+            if fp <= 0.0 && fc > 0.0 && (area0 >= target || (gain == 0.0 && area0 >= target - v.tolerance * goal)) {
+                self.controllers.get_or_insert(obj).gain = 0.0;
+                k = e;
+                continue;
+            }
             let first = self.prims.len();
-            let mut loss = 0.0;
             for s_index in k..k + keep {
                 let site = self.sites[s_index];
                 let p = site.parent as usize;
                 let reach = v.reach * self.prims.radius[p];
                 let sp = paper_strength(&site, v.alpha, v.beta, v.placement, reach);
                 let strength = (fp * sp + if fc > 0.0 { gain * site.fan / self.rest_share[p] } else { 0.0 }).min(MAX_STRENGTH);
-                loss += site.fan;
                 let slot = self.bulge_slots[p];
                 self.prims.push(Primitive {
                     id: BULGE_ID_BASE + 8 * self.prims.id[p] + slot,
@@ -776,15 +801,6 @@ impl World {
                 });
                 self.bulge_slots[p] += 1;
                 self.bulge_sites.push((site, sp));
-            }
-            // the area the bulges restore: the rest area, or for an object of several primitives
-            // at most the squash they can see (bulge-free area plus the sites' fan loss). An
-            // object fused in flight lost area to blending, not to a squash, and no site
-            // restores that: chasing it drove gains to MAX_GAIN and strengths toward
-            // MAX_STRENGTH in the rain's piles
-            let goal = if bodies.len() > 1 { rest.min(area0 + loss) } else { rest };
-            if fc > 0.0 {
-                self.controllers.get_or_insert(obj).goal = area0 + fc * (goal - area0);
             }
             per_object.push(ObjectBulges { object: obj, index, first, end: self.prims.len(), loss, area0, goal });
             k = e;
@@ -867,7 +883,7 @@ impl World {
                 break;
             }
             self.mark_affected();
-            self.migrate(Pass::WithBulges, true, 0.0, false, m);
+            self.migrate(Pass::WithBulges, true, track, false, m);
         }
     }
 

@@ -225,7 +225,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x525afc0de1c64b56;
+const RAIN_250_PINNED: u64 = 0xa6e9043d7f6e9f94;
 
 /// The state hash of an embedded scene after 120 steps (in volume mode `mode` where given), and
 /// the most bulges it had on the way.
@@ -274,9 +274,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x88693a946a4fa7a5),
+    ("funnel-36-high", VolumeMode::Controlled, 0xcc6f2e0931189930),
     ("funnel-36-high", VolumeMode::Paper, 0xa7c885c5fb773c05),
-    ("clay", VolumeMode::Controlled, 0x187d7c9e7b811aaf),
+    ("clay", VolumeMode::Controlled, 0xacb98db9340b7f39),
 ];
 
 const PINNED: &[(&str, u64)] = &[

@@ -95,7 +95,8 @@ fn bad_state_files_are_refused_naming_the_field() {
 fn a_saved_resting_pile_holds_the_same_steps() {
     let s = scene("funnel-18-medium", VolumeMode::Controlled);
     let mut first = World::new(&s, WorldOptions::default()).unwrap();
-    for _ in 0..600 {
+    // at rest from about step 270 (held steps 268-583 in session 13)
+    for _ in 0..400 {
         first.step();
     }
     let dir = tmp("resting");

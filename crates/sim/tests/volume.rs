@@ -236,3 +236,29 @@ fn a_resting_pile_holds_its_bulges_within_tolerance() {
     assert!(evals * 10 <= evals_off * 12, "median evaluations a resting step {evals} against {evals_off} without volume preservation");
     assert!(worst <= 0.005, "area_error_max at rest {worst}");
 }
+
+/// An object at or over its goal without bulges (blendable blobs fused in a pile, which
+/// blending or a stretch took over their rest area) gets no bulges in `controlled` mode: its
+/// gain is spent, exactly 0. Until session 13 such an object took bulges at its gain, which the
+/// corrections stepped down by 30% a pass, pass after pass, leaving bulges of next to no
+/// strength that every evaluation near it still visited.
+#[test]
+fn an_object_over_its_goal_gets_no_bulges() {
+    let mut s = isoblob_sim::embedded::resolve("funnel-36-low").unwrap();
+    s.volume.mode = VolumeMode::Controlled;
+    let mut w = world(&s);
+    let (mut spent, mut bulges, mut weakest) = (0, 0, f64::INFINITY);
+    for _ in 0..600 {
+        w.step();
+        let f = w.frame();
+        for b in f.bodies..f.primitives.len() {
+            weakest = weakest.min(f.primitives.strength[b]);
+            bulges += 1;
+        }
+        let state = w.save_state();
+        spent += state.controllers.iter().filter(|c| c.gain == 0.0 && f.objects.iter().any(|o| o.id == c.object)).count();
+    }
+    assert!(spent > 0, "some fused object is over its goal");
+    assert!(bulges > 1000, "the pile has bulges ({bulges})");
+    assert!(weakest > 1e-9, "no bulge is left with next to no strength: weakest {weakest:e}");
+}

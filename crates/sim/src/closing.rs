@@ -1,4 +1,5 @@
-//! Closing speeds for the substeps' contact stiffness bound.
+//! Closing speeds for the substeps' contact stiffness bound, and approach speeds for holding
+//! the bulges (`World::hold_bulges`).
 //!
 //! A squashed seed's reaction `R = k_c (-c) (1 - lambda v_n) N w` (eq. [6] with Hunt-Crossley
 //! damping) stiffens with the speed `-v_n` at which the two surfaces approach, so the stiffness
@@ -27,6 +28,11 @@ pub struct ClosingSpeeds {
     /// For each body primitive, the bound on the approach speed of anything it can touch within
     /// the step.
     pub speed: Vec<f64>,
+    /// For each body primitive, the fastest approach of the same primitives and obstacles along
+    /// the line between them (`-d . (v_j - v_i) / |d|`, 0 for those moving apart or passing
+    /// side by side; an obstacle's is already normal): what a held bulge update may not miss
+    /// (`World::hold_bulges`), where `speed` also counts a blob sliding past another.
+    pub approach: Vec<f64>,
 }
 
 impl ClosingSpeeds {
@@ -44,19 +50,26 @@ impl ClosingSpeeds {
         let margin = DVec2::splat(r_max);
         self.grid.rebuild(&prims.pos, -margin, size + margin, cell);
         self.speed.resize(bodies, 0.0);
+        self.approach.resize(bodies, 0.0);
         let grid = &self.grid;
-        self.speed.par_iter_mut().enumerate().for_each(|(i, s)| {
+        self.speed.par_iter_mut().zip(self.approach.par_iter_mut()).enumerate().for_each(|(i, (s, a))| {
             let (x, v, r) = (prims.pos[i], prims.vel[i], prims.radius[i]);
             let moves = v.length() * dt;
-            let mut fastest: f64 = 0.0;
+            let (mut fastest, mut nearing): (f64, f64) = (0.0, 0.0);
             grid.for_each_near(x, |j| {
                 let j = j as usize;
                 let reach = r + prims.radius[j] + moves + prims.vel[j].length() * dt;
-                if j != i && (prims.pos[j] - x).length_squared() < reach * reach {
-                    fastest = fastest.max((v - prims.vel[j]).length());
+                let d = prims.pos[j] - x;
+                let d2 = d.length_squared();
+                if j != i && d2 < reach * reach {
+                    let relative = prims.vel[j] - v;
+                    fastest = fastest.max(relative.length());
+                    nearing = nearing.max(if d2 > 0.0 { -d.dot(relative) / d2.sqrt() } else { relative.length() });
                 }
             });
-            *s = fastest.max(obstacles.approach_speed(x, v, r + moves));
+            let wall = obstacles.approach_speed(x, v, r + moves);
+            *s = fastest.max(wall);
+            *a = nearing.max(wall);
         });
     }
 }
@@ -85,11 +98,30 @@ mod tests {
         assert_eq!(c.speed[1], 30.0);
         assert_eq!(c.speed[2], 0.0);
         assert_eq!(c.speed[3], 1500.0);
-        // 1000 apart and approaching head-on at 2 x 33,000 units/s: they meet within the step
+        // the pair side by side does not come nearer; the low one nears the floor
+        assert_eq!(c.approach[..2], [0.0, 0.0]);
+        assert_eq!(c.approach[3], 1500.0);
+        // 1000 apart and 2 x 33,000 units/s apart in speed: within reach in the step
         let mut q = Primitives::default();
         q.push(blob(500.0, 1000.0, 0.0, -33_000.0));
         q.push(Primitive { id: 1, object: 1, ..blob(500.0, 2000.0, 0.0, 33_000.0) });
         c.update(&q, 2, &Obstacles::default(), DVec2::splat(4000.0), 1.0 / 60.0);
         assert_eq!(c.speed, vec![66_000.0, 66_000.0]);
+        // (they move apart, which the bound does not ask; head-on they approach as fast)
+        assert_eq!(c.approach, vec![0.0, 0.0]);
+        q.vel.iter_mut().for_each(|v| *v = -*v);
+        c.update(&q, 2, &Obstacles::default(), DVec2::splat(4000.0), 1.0 / 60.0);
+        assert_eq!(c.approach, vec![66_000.0, 66_000.0]);
+        // two blobs passing each other 100 apart at 30 units/s each way: 60 apart in speed,
+        // nearing at 60 times the cosine of the line between them, and leaving once past
+        let mut q = Primitives::default();
+        q.push(blob(500.0, 500.0, 30.0, 0.0));
+        q.push(Primitive { id: 1, object: 1, ..blob(560.0, 580.0, -30.0, 0.0) });
+        c.update(&q, 2, &Obstacles::default(), DVec2::splat(4000.0), 1.0 / 60.0);
+        assert_eq!(c.speed, vec![60.0, 60.0]);
+        assert!((c.approach[0] - 60.0 * 0.6).abs() < 1e-12 && (c.approach[1] - 36.0).abs() < 1e-12, "{:?}", c.approach);
+        q.pos[1].x = 440.0;
+        c.update(&q, 2, &Obstacles::default(), DVec2::splat(4000.0), 1.0 / 60.0);
+        assert_eq!(c.approach, vec![0.0, 0.0]);
     }
 }

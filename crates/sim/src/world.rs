@@ -439,7 +439,7 @@ impl World {
     }
 
     /// In `controlled` mode (faded in), a step in which nothing approaches any body faster than
-    /// `HOLD_SPEED` (its closing speed, see `closing`; automatic substeps) first migrates with
+    /// `HOLD_SPEED` (its approach speed, see `closing`; automatic substeps) first migrates with
     /// the bulges it carries, which ride with their parents. If then every object is within
     /// `volume.tolerance` of the goal the last bulge update set it (its rest area where that
     /// update gave it no bulge, if it is one primitive), or over its goal with a spent gain
@@ -455,9 +455,11 @@ impl World {
         if self.fade_controlled < 1.0 || self.fade_paper > 0.0 || self.prims.len() == self.bodies {
             return false;
         }
-        // the closing speeds of the step (`choose_substeps`): a blob sliding along the floor,
-        // which nothing stops (there is no friction), approaches nothing
-        if self.scene.substeps.is_some() || (0..self.bodies).any(|i| self.closing.speed[i] > HOLD_SPEED * self.prims.radius[i]) {
+        // the approach speeds of the step (`choose_substeps`): a blob sliding along the floor,
+        // which nothing stops (there is no friction), approaches nothing, nor do two sliding
+        // past each other (until session 13 the gate read the closing speed, the relative speed
+        // `|v_i - v_j|`: `funnel-4-high`, whose blobs slide on the floor, held 1 step of 600)
+        if self.scene.substeps.is_some() || (0..self.bodies).any(|i| self.closing.approach[i] > HOLD_SPEED * self.prims.radius[i]) {
             return false;
         }
         self.surface(false, self.solver.track, true, m);

@@ -262,3 +262,29 @@ fn an_object_over_its_goal_gets_no_bulges() {
     assert!(bulges > 1000, "the pile has bulges ({bulges})");
     assert!(weakest > 1e-9, "no bulge is left with next to no strength: weakest {weakest:e}");
 }
+
+/// Blobs sliding on the frictionless floor approach nothing, and hold their bulges while they
+/// slide (the gate reads the approach along the line between two primitives, not their
+/// relative speed: until session 13 `funnel-4-high` held 1 of these 660 steps).
+#[test]
+fn blobs_sliding_on_the_floor_hold_their_bulges() {
+    let mut s = isoblob_sim::embedded::resolve("funnel-4-high").unwrap();
+    s.volume.mode = VolumeMode::Controlled;
+    let mut w = world(&s);
+    let (mut held, mut sliding, mut worst) = (0, 0, 0.0f64);
+    for step in 0..900 {
+        let m = *w.step();
+        if step < 240 || !m.bulges_held {
+            continue;
+        }
+        held += 1;
+        worst = worst.max(m.area_error_max);
+        let f = w.frame();
+        // the fastest object, in radii of influence a second (each is one blob)
+        let fastest = f.objects.iter().map(|o| o.velocity.length() / f.primitives.radius[o.bodies[0] as usize]).fold(0.0, f64::max);
+        sliding += (fastest > 0.125) as u32;
+    }
+    assert!(held >= 100, "{held} of 660 steps held");
+    assert!(sliding * 2 >= held, "most held steps have a blob sliding faster than the hold speed: {sliding} of {held}");
+    assert!(worst <= 0.005, "area_error_max in held steps {worst}");
+}

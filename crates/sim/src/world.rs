@@ -1110,17 +1110,22 @@ impl World {
             }
         }
         m.phase_ms.boundary += ms(t);
-        // contacts of the last substep, per (object, what it touches)
+        // contacts of the last substep, per (object, what it touches): object by object (sorted
+        // by id, each with its bodies in index order), each object's pieces sorted by what they
+        // touch and then by the order they came in (unique keys). Until session 13 one sort of
+        // every piece by (object, touching, index) did this, 3.5% of a resting
+        // `funnel-36-high` step's instructions; the order, and so every sum, is the same.
         let pieces = &mut self.contact_scratch;
         pieces.clear();
-        for (i, o) in self.outs.iter().enumerate() {
-            let obj = self.prims.object[i];
-            for p in &o.contacts.pieces {
-                pieces.push((obj, p.with, pieces.len() as u32, p.force, p.compression));
+        for o in &self.objects {
+            let first = pieces.len();
+            for &i in &o.bodies {
+                for p in &self.outs[i as usize].contacts.pieces {
+                    pieces.push((o.id, p.with, (pieces.len() - first) as u32, p.force, p.compression));
+                }
             }
+            pieces[first..].sort_unstable_by_key(|&(_, with, k, _, _)| (with, k));
         }
-        // by (object, what it touches), each group in the order the pieces came (unique keys)
-        pieces.sort_unstable_by_key(|&(obj, with, k, _, _)| (obj, with, k));
         self.contacts.clear();
         for &(obj, with, _, force, compression) in pieces.iter() {
             match self.contacts.last_mut() {

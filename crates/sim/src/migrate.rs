@@ -7,7 +7,7 @@ use glam::DVec2;
 
 use crate::contact::{ContactPiece, Pieces};
 use crate::field::{for_each_contracting, own_terms_only, seed_sample, OUT_OF_REACH};
-use crate::sector::Sectors;
+use crate::sector::{Near, Sectors};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
 use crate::obstacle::Obstacles;
@@ -37,6 +37,8 @@ pub struct PrimOut {
     pub max_evals: u32,
     /// Seeds that kept their rigid root.
     pub kept: u32,
+    /// Whether the last migration left the contact pieces to `contact_output`.
+    pub pieces_due: bool,
     near: Vec<u16>,
     /// `for_each_contracting`'s member fields (reused).
     weights: Vec<f64>,
@@ -59,6 +61,11 @@ pub struct Ctx<'a> {
     /// (`flags::RIGID`) and still is may keep it: true in a substep, false in the passes of a
     /// bulge update (the bulges change there).
     pub reuse: bool,
+    /// Whether the migration makes the contact pieces (its output's `contacts`, `load` and
+    /// `fuse`). The passes of a bulge update leave them to `contact_output`, once the last pass
+    /// has put every seed where the step keeps it: each of those passes used to make them, and
+    /// only the last one's were read (session 13).
+    pub pieces: bool,
 }
 
 /// Which pass a migration is: the bulge-free first pass starts from and writes `t0` (and
@@ -177,7 +184,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 let t_eq = if pass == Pass::BulgeFree { t } else { seed.t_eq };
                 // the root of its own field alone, and so of its own terms (it has no bulges)
                 let f = flags::VALID | flags::RIGID;
-                *seed = Seed { t, t0: if pass == Pass::BulgeFree { t } else { seed.t0 }, t_eq, c: 0.0, flags: f | rigid0(pass, f, seed.flags), evals: 0, dominated_by: NONE };
+                *seed = Seed { t, t0: if pass == Pass::BulgeFree { t } else { seed.t0 }, t_eq, c: 0.0, flags: f | rigid0(pass, f, seed.flags), evals: 0, dominated_by: NONE, c_obstacle: 0.0, contracted: false };
                 continue;
             };
             let t = hit.t;
@@ -187,7 +194,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 Pass::WithBulges => (seed.t0, seed.t_eq),
             };
             let squashed = if c < 0.0 { flags::SQUASHED } else { 0 };
-            *seed = Seed { t, t0, t_eq, c, flags: flags::VALID | flags::CLAMPED | squashed, evals: 0, dominated_by: NONE };
+            *seed = Seed { t, t0, t_eq, c, flags: flags::VALID | flags::CLAMPED | squashed, evals: 0, dominated_by: NONE, c_obstacle: c, contracted: false };
             if c < 0.0 {
                 let w = seed.t_eq.max(t) * dtheta;
                 let n = hit.normal;
@@ -215,7 +222,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         let rigid = if pass == Pass::BulgeFree { flags::RIGID0 } else { flags::RIGID };
         if ctx.reuse && start < t_hi && seed.flags & rigid != 0 && own_terms_only(sectors.list(k, start), x + u * start) {
             if pass == Pass::BulgeFree {
-                *seed = Seed { t: start, t_eq: start, c: 0.0, flags: flags::VALID | flags::KEPT_ROOTS, evals: 0, dominated_by: NONE, ..*seed };
+                *seed = Seed { t: start, t_eq: start, c: 0.0, flags: flags::VALID | flags::KEPT_ROOTS, evals: 0, dominated_by: NONE, c_obstacle: 0.0, contracted: false, ..*seed };
             } else {
                 seed.evals = 0;
             }
@@ -226,7 +233,6 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
         let s = m.sample;
-        let p = x + u * m.t;
         let mut f = 0u8;
         let valid = !(s.dominant > s.own && s.dominant_j != NONE);
         if valid {
@@ -253,42 +259,94 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             Pass::BulgeFree => (m.t, if c < 0.0 { seed.t_eq } else { m.t }),
             Pass::WithBulges => (seed.t0, seed.t_eq),
         };
-        *seed = Seed { t: m.t, t0, t_eq, c, flags: f, evals: m.evals.min(255) as u8, dominated_by: if valid { NONE } else { s.dominant_j } };
-        if !valid || c >= 0.0 {
-            continue;
-        }
-        // Contact pieces of a squashed seed, for its reaction (eq. [6], evaluated in `contact`):
-        // R = k_c (-c) (1 - lambda v_n) N w, w the arc length of its equilibrium position (with the squashed arc, a seed pressed to its
-        // centre would stop pushing just when it should push hardest)
-        let w = seed.t_eq.max(m.t) * dtheta;
-        if let Some(hit) = hit.filter(|_| clamped) {
-            let n = hit.normal;
-            load.add(n, -c_obstacle * w);
-            out.contacts.pieces.push(ContactPiece::obstacle(n, w, -c_obstacle, own_slope(m.t, r, prims.strength[i]) / (-u.dot(n)).max(0.1)));
-        }
-        if s.contraction < 0.0 {
-            for_each_contracting(prims, sectors.list(k, m.t), p, &mut out.weights, |b, weights| {
-                let gl = b.gradient.length();
-                if gl <= 0.0 {
-                    return;
-                }
-                let n = -b.gradient / gl;
-                let cb = b.field - ISO;
-                load.add(n, w * cb);
-                let members = b.members.iter().zip(weights).filter(|&(_, &fj)| fj != OUT_OF_REACH).map(|(m, &fj)| (m.j, fj));
-                out.contacts.push_object(prims, b.object, n, w, cb, 0.5 * gl, b.field, members);
-                if ctx.fusion {
-                    let rule = ctx.blend.rule(prims.material[i], prims.material[b.strongest as usize]);
-                    if rule.fusion_threshold().is_some_and(|th| cb > th) {
-                        out.fuse.push(b.strongest);
-                    }
-                }
-            });
+        *seed = Seed {
+            t: m.t,
+            t0,
+            t_eq,
+            c,
+            flags: f,
+            evals: m.evals.min(255) as u8,
+            dominated_by: if valid { NONE } else { s.dominant_j },
+            c_obstacle,
+            contracted: s.contraction < 0.0,
+        };
+        if ctx.pieces {
+            seed_pieces(ctx, i, seed, u, hit.map(|h| h.normal), sectors.list(k, m.t), out, &mut load);
         }
     }
+    out.pieces_due = !ctx.pieces && !alone;
     out.load = load.largest();
     out.edges.sort_unstable();
     out.edges.dedup();
+    out.fuse.sort_unstable();
+    out.fuse.dedup();
+}
+
+/// The contact pieces of seed `seed` of body primitive `i` (axis `u`, the normal of the obstacle
+/// its axis meets within reach, if any), from what its migration left in it, over a list of
+/// neighbours holding every one that reaches it (see `field::seed_sample`).
+#[allow(clippy::too_many_arguments)]
+fn seed_pieces(ctx: &Ctx, i: usize, seed: &Seed, u: DVec2, wall: Option<DVec2>, near: &[Near], out: &mut PrimOut, load: &mut LoadTensor) {
+    if !seed.valid() || seed.c >= 0.0 {
+        return;
+    }
+    let prims = ctx.prims;
+    let (x, r) = (prims.pos[i], prims.radius[i]);
+    // Contact pieces of a squashed seed, for its reaction (eq. [6], evaluated in `contact`):
+    // R = k_c (-c) (1 - lambda v_n) N w, w the arc length of its equilibrium position (with the
+    // squashed arc, a seed pressed to its centre would stop pushing just when it should push
+    // hardest)
+    let w = seed.t_eq.max(seed.t) * (std::f64::consts::TAU / ctx.axes.len() as f64);
+    if let Some(n) = wall.filter(|_| seed.flags & flags::CLAMPED != 0) {
+        load.add(n, -seed.c_obstacle * w);
+        out.contacts.pieces.push(ContactPiece::obstacle(n, w, -seed.c_obstacle, own_slope(seed.t, r, prims.strength[i]) / (-u.dot(n)).max(0.1)));
+    }
+    if seed.contracted {
+        let p = x + u * seed.t;
+        for_each_contracting(prims, near, p, &mut out.weights, |b, weights| {
+            let gl = b.gradient.length();
+            if gl <= 0.0 {
+                return;
+            }
+            let n = -b.gradient / gl;
+            let cb = b.field - ISO;
+            load.add(n, w * cb);
+            let members = b.members.iter().zip(weights).filter(|&(_, &fj)| fj != OUT_OF_REACH).map(|(m, &fj)| (m.j, fj));
+            out.contacts.push_object(prims, b.object, n, w, cb, 0.5 * gl, b.field, members);
+            if ctx.fusion {
+                let rule = ctx.blend.rule(prims.material[i], prims.material[b.strongest as usize]);
+                if rule.fusion_threshold().is_some_and(|th| cb > th) {
+                    out.fuse.push(b.strongest);
+                }
+            }
+        });
+    }
+}
+
+/// The contact pieces, load and fusions of body primitive `i` from its seeds as a migration
+/// that left them for later (`Ctx::pieces` false) put them: the very pieces, in the same
+/// order, that the migration would have made. `sectors` is scratch.
+pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, sectors: &mut Sectors) {
+    let prims = ctx.prims;
+    let (x, r) = (prims.pos[i], prims.radius[i]);
+    out.contacts.clear(x);
+    out.fuse.clear();
+    let near_walls = !ctx.obstacles.is_empty() && ctx.obstacles.near(x, r, &mut out.near);
+    let check_obstacles = near_walls || !out.near.is_empty();
+    // lists of the contracting objects at the squashed seeds alone: full sector lists cost
+    // more to build than the pieces save (callgrind, 240 steps of `funnel-36-high`)
+    sectors.build_contracting(prims, ctx.nbrs.of(i), i, x, ctx.axes, |k| if seeds[k].contracted && seeds[k].valid() && seeds[k].c < 0.0 { seeds[k].t } else { f64::NAN }, r);
+    let mut load = LoadTensor::default();
+    for (k, seed) in seeds.iter().enumerate() {
+        if !seed.valid() || seed.c >= 0.0 {
+            continue;
+        }
+        let u = ctx.axes[k];
+        let wall = if check_obstacles && seed.flags & flags::CLAMPED != 0 { ctx.obstacles.ray(x, u, r, near_walls, &out.near).map(|h| h.normal) } else { None };
+        seed_pieces(ctx, i, seed, u, wall, sectors.list(k, seed.t), out, &mut load);
+    }
+    out.pieces_due = false;
+    out.load = load.largest();
     out.fuse.sort_unstable();
     out.fuse.dedup();
 }

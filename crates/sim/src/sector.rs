@@ -101,6 +101,20 @@ impl Sectors {
     /// seed `k` starting at `start(k)`, every evaluation within `[0, t_max]`.
     #[allow(clippy::too_many_arguments)]
     pub fn build(&mut self, prims: &Primitives, nbrs: &[u32], i: usize, x: DVec2, axes: &[DVec2], start: impl Fn(usize) -> f64, t_max: f64) {
+        self.build_with(prims, nbrs, i, x, axes, start, t_max, WINDOW * t_max, false);
+    }
+
+    /// Sector lists for the contracting objects alone (`field::for_each_contracting`) at the
+    /// points `t(k)` of the seeds that give one (NaN for the others, whose evaluations then read
+    /// the full list): each seed's window is its point, and the primitive's own object is left
+    /// out (it never contracts its seeds).
+    #[allow(clippy::too_many_arguments)]
+    pub fn build_contracting(&mut self, prims: &Primitives, nbrs: &[u32], i: usize, x: DVec2, axes: &[DVec2], t: impl Fn(usize) -> f64, t_max: f64) {
+        self.build_with(prims, nbrs, i, x, axes, t, t_max, 0.0, true);
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn build_with(&mut self, prims: &Primitives, nbrs: &[u32], i: usize, x: DVec2, axes: &[DVec2], start: impl Fn(usize) -> f64, t_max: f64, delta: f64, others_only: bool) {
         gather(prims, nbrs, i, &mut self.all);
         self.window.clear();
         self.lists.clear();
@@ -108,7 +122,6 @@ impl Sectors {
         if self.all.len() < MIN_NEIGHBOURS {
             return;
         }
-        let delta = WINDOW * t_max;
         self.window.extend((0..axes.len()).map(|k| {
             let t = start(k);
             if t.is_finite() {
@@ -154,6 +167,9 @@ impl Sectors {
                     // blended field anywhere in the box (each member at its least distance)
                     let first_kept = self.lists.len();
                     let other = self.all[k].kind == Kind::Other;
+                    if others_only && !other {
+                        continue;
+                    }
                     // the own object's group is always kept: start its bound at Iso
                     let mut bound = if other { 0.0 } else { ISO };
                     for n in &self.all[k..e] {
@@ -272,6 +288,38 @@ mod tests {
                 let (h, dh, a) = seed_sample(list, ax[k] * t, ax[k]);
                 let (h0, dh0, b) = seed_sample(s.all(), ax[k] * t, ax[k]);
                 prop_assert_eq!((h.to_bits(), dh.to_bits(), a.dominant_j, a.own.to_bits()), (h0.to_bits(), dh0.to_bits(), b.dominant_j, b.own.to_bits()));
+            }
+        }
+    }
+
+    /// What `for_each_contracting` reports at `p` over `near`: each contracting object's id,
+    /// field, gradient, strongest member and in-reach members' fields, as bits.
+    fn contracting(p: &Primitives, near: &[Near], at: DVec2) -> Vec<(u32, u64, u64, u64, u32, Vec<(u32, u64)>)> {
+        let mut out = Vec::new();
+        let mut weights = Vec::new();
+        crate::field::for_each_contracting(p, near, at, &mut weights, |b, w| {
+            let members = b.members.iter().zip(w).filter(|&(_, &f)| f != crate::field::OUT_OF_REACH).map(|(m, f)| (m.j, f.to_bits())).collect();
+            out.push((b.object, b.field.to_bits(), b.gradient.x.to_bits(), b.gradient.y.to_bits(), b.strongest, members));
+        });
+        out
+    }
+
+    proptest! {
+        /// At its seed's point a contracting-objects list (`build_contracting`) reports the very
+        /// objects, fields and members of the full list.
+        #[test]
+        fn contracting_lists_give_the_full_lists_pieces(
+            others in prop::collection::vec((-150.0..150.0f64, -150.0..150.0f64, 20.0..80.0f64, 0u32..4, any::<bool>()), 12..40),
+            points in prop::collection::vec(0.0..80.0f64, 60),
+            picked in prop::collection::vec(any::<bool>(), 60),
+        ) {
+            let (p, nbrs) = crowd(&others);
+            let ax = axes(60);
+            let mut s = Sectors::default();
+            s.build_contracting(&p, &nbrs, 0, DVec2::ZERO, &ax, |k| if picked[k] { points[k] } else { f64::NAN }, 80.0);
+            for k in (0..60).filter(|&k| picked[k]) {
+                let at = ax[k] * points[k];
+                prop_assert_eq!(contracting(&p, s.list(k, points[k]), at), contracting(&p, s.all(), at));
             }
         }
     }

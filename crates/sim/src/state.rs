@@ -160,6 +160,11 @@ pub struct Seed {
     pub evals: u8,
     /// For an invalid seed, the primitive that dominates it (an influence-graph edge).
     pub dominated_by: u32,
+    /// The obstacle's part of `c` (`Iso - G(P)` where an obstacle clamps the seed, else 0), and
+    /// whether another object contracts it (the rest of `c`): what the contact pieces are made
+    /// from when a pass leaves them for later (`migrate::contact_output`).
+    pub c_obstacle: f64,
+    pub contracted: bool,
 }
 
 impl Seed {

@@ -229,7 +229,8 @@ impl World {
                 } else {
                     index_of_id(s.dominated_by[k]).ok_or_else(|| bad(format!("seeds[{i}].dominated_by"), format!("no body primitive has id {}", s.dominated_by[k])))? as u32
                 };
-                seeds.push(Seed { t: s.t[k], t0: s.t0[k], t_eq: s.t_eq[k], c: s.c[k], flags: s.flags[k], evals: s.evals[k], dominated_by });
+                // the contact pieces' parts are written by the next migration before they are read
+                seeds.push(Seed { t: s.t[k], t0: s.t0[k], t_eq: s.t_eq[k], c: s.c[k], flags: s.flags[k], evals: s.evals[k], dominated_by, ..Default::default() });
             }
         }
         for (name, v) in [("fade_paper", state.fade_paper), ("fade_controlled", state.fade_controlled)] {

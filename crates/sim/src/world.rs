@@ -65,7 +65,7 @@ use crate::influence::{assign_object_ids, IdScratch, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
 use crate::contact::Touching;
-use crate::migrate::{migrate_primitive, Ctx, Pass, PrimOut};
+use crate::migrate::{contact_output, migrate_primitive, Ctx, Pass, PrimOut};
 use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
 use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, CORRECTION_RELAX, MAX_CORRECTIONS, MAX_STRENGTH};
@@ -401,7 +401,7 @@ impl World {
         }
         if any {
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
-            self.migrate(pass, true, self.solver.track, true, m);
+            self.migrate(pass, true, self.solver.track, true, true, m);
             self.influence(m);
         }
     }
@@ -504,12 +504,13 @@ impl World {
             self.prims.truncate(self.bodies);
             self.bulge_sites.clear();
             self.neighbours(m);
-            self.migrate(Pass::BulgeFree, false, track, substep, m);
+            self.migrate(Pass::BulgeFree, false, track, substep, false, m);
             self.place_bulges(track, m);
+            self.contact_outputs(m);
         } else {
             self.neighbours(m);
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
-            self.migrate(pass, false, track, substep, m);
+            self.migrate(pass, false, track, substep, true, m);
         }
         self.influence(m);
     }
@@ -659,8 +660,10 @@ impl World {
         m.phase_ms.neighbours += ms(t);
     }
 
-    /// Migrates the seeds of every body primitive, or only of the `affected` ones.
-    fn migrate(&mut self, pass: Pass, only_affected: bool, track: f64, reuse: bool, m: &mut StepMetrics) {
+    /// Migrates the seeds of every body primitive, or only of the `affected` ones; with
+    /// `pieces` false their contact pieces are left to `contact_outputs`.
+    #[allow(clippy::too_many_arguments)]
+    fn migrate(&mut self, pass: Pass, only_affected: bool, track: f64, reuse: bool, pieces: bool, m: &mut StepMetrics) {
         let t = Instant::now();
         let ctx = Ctx {
             prims: &self.prims,
@@ -673,6 +676,7 @@ impl World {
             track,
             fusion: self.fusion_possible,
             reuse: reuse && self.solver.keep_rigid_roots,
+            pieces,
         };
         let n = self.n_seeds;
         // tasks of `per` primitives, each with one sector scratch (its buffers settle at the
@@ -704,6 +708,42 @@ impl World {
                 m.seeds_kept += o.kept as u64;
             }
         }
+        m.phase_ms.migrate += ms(t);
+    }
+
+    /// The contact pieces of the body primitives whose last migration left them for later (the
+    /// passes of a bulge update: `migrate::Ctx::pieces`), from their seeds as the update ends.
+    fn contact_outputs(&mut self, m: &mut StepMetrics) {
+        let t = Instant::now();
+        let ctx = Ctx {
+            prims: &self.prims,
+            nbrs: &self.nbrs,
+            axes: &self.axes,
+            obstacles: &self.obstacles,
+            blend: &self.blend,
+            tolerance: self.solver.tolerance,
+            method: self.solver.root,
+            track: 0.0,
+            fusion: self.fusion_possible,
+            reuse: false,
+            pieces: true,
+        };
+        let n = self.n_seeds;
+        let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
+        let tasks = self.bodies.div_ceil(per);
+        if self.sectors.len() < tasks {
+            self.sectors.resize_with(tasks, Default::default);
+        }
+        let (seeds, outs, sectors) = (&self.seeds, &mut self.outs, &mut self.sectors[..tasks]);
+        self.pool.install(|| {
+            seeds.par_chunks(n * per).zip(outs.par_chunks_mut(per)).zip(sectors.par_iter_mut()).enumerate().for_each(|(c, ((s, o), sc))| {
+                for (k, (s, o)) in s.chunks(n).zip(o.iter_mut()).enumerate() {
+                    if o.pieces_due {
+                        contact_output(&ctx, c * per + k, s, o, sc);
+                    }
+                }
+            });
+        });
         m.phase_ms.migrate += ms(t);
     }
 
@@ -813,7 +853,7 @@ impl World {
         self.bulge_changed.clear();
         self.bulge_changed.resize(self.prims.len() - self.bodies, true);
         self.mark_affected();
-        self.migrate(Pass::WithBulges, true, track, false, m);
+        self.migrate(Pass::WithBulges, true, track, false, false, m);
         if fc <= 0.0 {
             return;
         }
@@ -885,7 +925,7 @@ impl World {
                 break;
             }
             self.mark_affected();
-            self.migrate(Pass::WithBulges, true, track, false, m);
+            self.migrate(Pass::WithBulges, true, track, false, false, m);
         }
     }
 

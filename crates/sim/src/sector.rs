@@ -292,9 +292,11 @@ mod tests {
         }
     }
 
-    /// What `for_each_contracting` reports at `p` over `near`: each contracting object's id,
-    /// field, gradient, strongest member and in-reach members' fields, as bits.
-    fn contracting(p: &Primitives, near: &[Near], at: DVec2) -> Vec<(u32, u64, u64, u64, u32, Vec<(u32, u64)>)> {
+    /// One contracting object as bits: id, field, gradient, strongest member, in-reach members.
+    type Report = (u32, u64, u64, u64, u32, Vec<(u32, u64)>);
+
+    /// What `for_each_contracting` reports at `p` over `near`.
+    fn contracting(p: &Primitives, near: &[Near], at: DVec2) -> Vec<Report> {
         let mut out = Vec::new();
         let mut weights = Vec::new();
         crate::field::for_each_contracting(p, near, at, &mut weights, |b, w| {

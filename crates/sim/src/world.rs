@@ -99,6 +99,15 @@ pub struct WorldOptions {
     pub seeds: Option<u32>,
 }
 
+/// What `World::each_body` does to each body primitive.
+#[derive(Clone, Copy)]
+enum Job {
+    /// Migrate its seeds (all primitives, or the `affected` ones).
+    Migrate { pass: Pass, only_affected: bool },
+    /// Make the contact pieces its last migration left for later.
+    Pieces,
+}
+
 /// A running simulation.
 pub struct World {
     pub(crate) scene: Scene,
@@ -665,41 +674,8 @@ impl World {
     #[allow(clippy::too_many_arguments)]
     fn migrate(&mut self, pass: Pass, only_affected: bool, track: f64, reuse: bool, pieces: bool, m: &mut StepMetrics) {
         let t = Instant::now();
-        let ctx = Ctx {
-            prims: &self.prims,
-            nbrs: &self.nbrs,
-            axes: &self.axes,
-            obstacles: &self.obstacles,
-            blend: &self.blend,
-            tolerance: self.solver.tolerance,
-            method: self.solver.root,
-            track,
-            fusion: self.fusion_possible,
-            reuse: reuse && self.solver.keep_rigid_roots,
-            pieces,
-        };
+        self.each_body(Job::Migrate { pass, only_affected }, track, reuse, pieces);
         let n = self.n_seeds;
-        // tasks of `per` primitives, each with one sector scratch (its buffers settle at the
-        // largest neighbourhood of its primitives instead of growing per primitive)
-        let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
-        let tasks = self.bodies.div_ceil(per);
-        if self.sectors.len() < tasks {
-            self.sectors.resize_with(tasks, Default::default);
-        }
-        let seeds = &mut self.seeds;
-        let outs = &mut self.outs;
-        let sectors = &mut self.sectors[..tasks];
-        let affected = &self.affected;
-        self.pool.install(|| {
-            seeds.par_chunks_mut(n * per).zip(outs.par_chunks_mut(per)).zip(sectors.par_iter_mut()).enumerate().for_each(|(c, ((s, o), sc))| {
-                for (k, (s, o)) in s.chunks_mut(n).zip(o.iter_mut()).enumerate() {
-                    let i = c * per + k;
-                    if !only_affected || affected[i] {
-                        migrate_primitive(&ctx, i, s, o, sc, pass);
-                    }
-                }
-            });
-        });
         for (i, o) in self.outs.iter().enumerate() {
             if !only_affected || self.affected[i] {
                 m.field_evals += o.evals as u64;
@@ -715,6 +691,14 @@ impl World {
     /// passes of a bulge update: `migrate::Ctx::pieces`), from their seeds as the update ends.
     fn contact_outputs(&mut self, m: &mut StepMetrics) {
         let t = Instant::now();
+        self.each_body(Job::Pieces, 0.0, false, true);
+        m.phase_ms.migrate += ms(t);
+    }
+
+    /// Runs `job` on the body primitives in parallel: tasks of `per` primitives, each with one
+    /// sector scratch (its buffers settle at the largest neighbourhood of its primitives instead
+    /// of growing per primitive). Each primitive writes only its own seeds and output.
+    fn each_body(&mut self, job: Job, track: f64, reuse: bool, pieces: bool) {
         let ctx = Ctx {
             prims: &self.prims,
             nbrs: &self.nbrs,
@@ -723,10 +707,10 @@ impl World {
             blend: &self.blend,
             tolerance: self.solver.tolerance,
             method: self.solver.root,
-            track: 0.0,
+            track,
             fusion: self.fusion_possible,
-            reuse: false,
-            pieces: true,
+            reuse: reuse && self.solver.keep_rigid_roots,
+            pieces,
         };
         let n = self.n_seeds;
         let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
@@ -734,17 +718,22 @@ impl World {
         if self.sectors.len() < tasks {
             self.sectors.resize_with(tasks, Default::default);
         }
-        let (seeds, outs, sectors) = (&self.seeds, &mut self.outs, &mut self.sectors[..tasks]);
+        let seeds = &mut self.seeds;
+        let outs = &mut self.outs;
+        let sectors = &mut self.sectors[..tasks];
+        let affected = &self.affected;
         self.pool.install(|| {
-            seeds.par_chunks(n * per).zip(outs.par_chunks_mut(per)).zip(sectors.par_iter_mut()).enumerate().for_each(|(c, ((s, o), sc))| {
-                for (k, (s, o)) in s.chunks(n).zip(o.iter_mut()).enumerate() {
-                    if o.pieces_due {
-                        contact_output(&ctx, c * per + k, s, o, sc);
+            seeds.par_chunks_mut(n * per).zip(outs.par_chunks_mut(per)).zip(sectors.par_iter_mut()).enumerate().for_each(|(c, ((s, o), sc))| {
+                for (k, (s, o)) in s.chunks_mut(n).zip(o.iter_mut()).enumerate() {
+                    let i = c * per + k;
+                    match job {
+                        Job::Migrate { pass, only_affected } if !only_affected || affected[i] => migrate_primitive(&ctx, i, s, o, sc, pass),
+                        Job::Pieces if o.pieces_due => contact_output(&ctx, i, s, o, sc),
+                        _ => {}
                     }
                 }
             });
         });
-        m.phase_ms.migrate += ms(t);
     }
 
     /// The bulge update after the bulge-free first pass: sites, bulges, second pass, and in

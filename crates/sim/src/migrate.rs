@@ -166,7 +166,6 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     let has_obstacles = !ctx.obstacles.is_empty();
     let near_walls = has_obstacles && ctx.obstacles.near(x, r, &mut out.near);
     let check_obstacles = near_walls || !out.near.is_empty();
-    let dtheta = std::f64::consts::TAU / seeds.len() as f64;
     let mut load = LoadTensor::default();
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
@@ -195,12 +194,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             };
             let squashed = if c < 0.0 { flags::SQUASHED } else { 0 };
             *seed = Seed { t, t0, t_eq, c, flags: flags::VALID | flags::CLAMPED | squashed, evals: 0, dominated_by: NONE, c_obstacle: c, contracted: false };
-            if c < 0.0 {
-                let w = seed.t_eq.max(t) * dtheta;
-                let n = hit.normal;
-                load.add(n, -c * w);
-                out.contacts.pieces.push(ContactPiece::obstacle(n, w, -c, own_slope(t, r, 1.0) / (-u.dot(n)).max(0.1)));
-            }
+            // its obstacle piece (it has no other), whether or not the pass leaves pieces for later
+            seed_pieces(ctx, i, seed, u, Some(hit.normal), &[], out, &mut load);
             continue;
         }
         let u = ctx.axes[k];

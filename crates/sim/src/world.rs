@@ -77,9 +77,15 @@ use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 /// Euler with explicit damping): the damping bound `n_damp` of `choose_substeps`.
 pub const DAMPED_BUDGET: f64 = 3.0;
 /// Fastest anything may approach a body, in radii of influence a second, for a step to hold
-/// its bulges (see `World::hold_bulges`): 10 units/s for R = 80, where a resting
+/// its bulges (see `World::hold_bulges`): 40 units/s for R = 80, where a resting
 /// `funnel-36-high` moves at 0.5 (median) to 2.6 (the fastest) and a collision at hundreds.
-pub const HOLD_SPEED: f64 = 0.125;
+/// Session 13's 0.125 (10 units/s) was passed, in the steps of a resting funnel that failed
+/// to hold, nearly always by one body at 0.13 to 0.5 R/s. With 0.5 the nine funnels hold 35%
+/// more steps over 900 (`funnel-36-medium` 247 -> 627, `funnel-4-high` 143 -> 445) for 10%
+/// fewer evaluations, with the same largest and 99th-percentile area errors in each; 1.0 and
+/// 2.0 hold a few more steps for no fewer evaluations, and without the gate `funnel-36-high`'s
+/// worst step rises 0.96% -> 1.10% (session 14).
+pub const HOLD_SPEED: f64 = 0.5;
 
 /// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
 pub const CLEARANCE: f64 = 0.05;

@@ -276,7 +276,7 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
     ("funnel-36-high", VolumeMode::Controlled, 0xcc6f2e0931189930),
     ("funnel-36-high", VolumeMode::Paper, 0xa7c885c5fb773c05),
-    ("clay", VolumeMode::Controlled, 0xacb98db9340b7f39),
+    ("clay", VolumeMode::Controlled, 0x34bdaef2eaa62df9),
 ];
 
 const PINNED: &[(&str, u64)] = &[

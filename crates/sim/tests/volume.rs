@@ -265,7 +265,8 @@ fn an_object_over_its_goal_gets_no_bulges() {
 
 /// Blobs sliding on the frictionless floor approach nothing, and hold their bulges while they
 /// slide (the gate reads the approach along the line between two primitives, not their
-/// relative speed: until session 13 `funnel-4-high` held 1 of these 660 steps).
+/// relative speed: until session 13 `funnel-4-high` held 1 of these 660 steps; 134 in session
+/// 13, 430 since session 14's hold speed).
 #[test]
 fn blobs_sliding_on_the_floor_hold_their_bulges() {
     let mut s = isoblob_sim::embedded::resolve("funnel-4-high").unwrap();
@@ -282,9 +283,37 @@ fn blobs_sliding_on_the_floor_hold_their_bulges() {
         let f = w.frame();
         // the fastest object, in radii of influence a second (each is one blob)
         let fastest = f.objects.iter().map(|o| o.velocity.length() / f.primitives.radius[o.bodies[0] as usize]).fold(0.0, f64::max);
-        sliding += (fastest > 0.125) as u32;
+        sliding += (fastest > isoblob_sim::world::HOLD_SPEED) as u32;
     }
-    assert!(held >= 100, "{held} of 660 steps held");
-    assert!(sliding * 2 >= held, "most held steps have a blob sliding faster than the hold speed: {sliding} of {held}");
+    assert!(held >= 300, "{held} of 660 steps held");
+    // a gate on the relative speed would hold none of these (114 in session 14)
+    assert!(sliding >= 80, "held steps with a blob sliding faster than the hold speed: {sliding} of {held}");
     assert!(worst <= 0.005, "area_error_max in held steps {worst}");
+}
+
+/// A resting pile in which a blob still creeps (`funnel-36-medium`: its water blobs fuse and
+/// settle slowly) holds most of its steps, and a median resting step migrates about as often as
+/// without volume preservation. Under session 13's hold speed (0.125 R/s, passed by one body at
+/// 0.13 to 0.5 R/s) it held 88 of these 300 steps and its median step evaluated twice as often.
+#[test]
+fn a_pile_with_a_creeping_blob_holds_its_bulges() {
+    let run = |mode| {
+        let mut s = isoblob_sim::embedded::resolve("funnel-36-medium").unwrap();
+        s.volume.mode = mode;
+        let mut w = world(&s);
+        let (mut held, mut evals) = (0, Vec::new());
+        for step in 0..600 {
+            let m = *w.step();
+            if step >= 300 {
+                held += m.bulges_held as u32;
+                evals.push(m.field_evals);
+            }
+        }
+        evals.sort_unstable();
+        (held, evals[evals.len() / 2])
+    };
+    let (held, evals) = run(VolumeMode::Controlled);
+    let (_, evals_off) = run(VolumeMode::Off);
+    assert!(held >= 200, "{held} of 300 resting steps held");
+    assert!(evals * 10 <= evals_off * 12, "median evaluations a resting step {evals} against {evals_off} without volume preservation");
 }

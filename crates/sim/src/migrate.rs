@@ -40,6 +40,10 @@ pub struct PrimOut {
     /// Whether the last migration left the contact pieces to `contact_output`.
     pub pieces_due: bool,
     near: Vec<u16>,
+    /// The changed bulges that may reach a seed (centre, `R^2`), and whether one reaches each
+    /// seed where it starts (`Ctx::changed`; reused).
+    changed: Vec<(DVec2, f64)>,
+    moving: Vec<bool>,
     /// `for_each_contracting`'s member fields (reused).
     weights: Vec<f64>,
 }
@@ -66,6 +70,14 @@ pub struct Ctx<'a> {
     /// has put every seed where the step keeps it: each of those passes used to make them, and
     /// only the last one's were read (session 13).
     pub pieces: bool,
+    /// The body primitives' count: primitive `j >= bodies` is bulge `j - bodies`.
+    pub bodies: usize,
+    /// Per bulge, whether the bulge update placed it or changed its strength since the seeds
+    /// last migrated; empty where every seed migrates. Where it is given, a seed migrates only
+    /// if one of the flagged bulges reaches it where it is: elsewhere no term of its field
+    /// changed (a kernel and its gradient are exactly zero outside the disc), so its migration
+    /// would end where it starts, and the seed keeps its position and classification.
+    pub changed: &'a [bool],
 }
 
 /// Which pass a migration is: the bulge-free first pass starts from and writes `t0` (and
@@ -149,6 +161,31 @@ fn rigid0(pass: Pass, new: u8, old: u8) -> u8 {
     }
 }
 
+/// Marks in `out.moving` the seeds of body primitive `i` that a bulge flagged in `ctx.changed`
+/// reaches where the seeds start; returns whether there is one.
+fn mark_reached(ctx: &Ctx, i: usize, seeds: &[Seed], pass: Pass, out: &mut PrimOut) -> bool {
+    let prims = ctx.prims;
+    let x = prims.pos[i];
+    let start = |s: &Seed| if pass == Pass::BulgeFree { s.t0 } else { s.t };
+    // a bulge whose disc misses the one through the farthest start reaches no seed
+    let reach = seeds.iter().map(start).fold(0.0, f64::max);
+    out.changed.clear();
+    for &j in ctx.nbrs.of(i) {
+        let j = j as usize;
+        if j >= ctx.bodies && ctx.changed[j - ctx.bodies] && within_reach(x, reach, prims.pos[j], prims.radius[j]) {
+            out.changed.push((prims.pos[j], prims.radius[j] * prims.radius[j]));
+        }
+    }
+    out.moving.clear();
+    let changed = &out.changed;
+    out.moving.extend(seeds.iter().zip(ctx.axes).map(|(s, &u)| {
+        // as `field::seed_sample` tests a term's reach
+        let p = x + u * start(s);
+        changed.iter().any(|&(c, r2)| (p - c).length_squared() < r2)
+    }));
+    out.moving.contains(&true)
+}
+
 /// Migrates the seeds of body primitive `i` and computes its contact output.
 /// `sectors` is scratch (one per task, reused).
 pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, sectors: &mut Sectors, pass: Pass) {
@@ -170,8 +207,14 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
     let alone = prims.strength[i] == 1.0 && is_alone(prims, nbrs, i);
-    if !alone {
-        sectors.build(prims, nbrs, i, x, ctx.axes, |k| if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
+    // in a pass of the bulge update, a seed migrates only where a changed bulge reaches it
+    // (`Ctx::changed`): `out.moving` marks those seeds
+    let any_reached = ctx.changed.is_empty() || mark_reached(ctx, i, seeds, pass, out);
+    if !alone && any_reached {
+        // a seed that keeps its place needs no list (NaN: no window), nor does a sector of such
+        let moving = &out.moving;
+        let skip = |k: usize| !ctx.changed.is_empty() && !moving[k];
+        sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
     }
     let sectors = &*sectors;
     for (k, seed) in seeds.iter_mut().enumerate() {
@@ -196,6 +239,15 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             *seed = Seed { t, t0, t_eq, c, flags: flags::VALID | flags::CLAMPED | squashed, evals: 0, dominated_by: NONE, c_obstacle: c, contracted: false };
             // its obstacle piece (it has no other), whether or not the pass leaves pieces for later
             seed_pieces(ctx, i, seed, u, Some(hit.normal), &[], out, &mut load);
+            continue;
+        }
+        if !ctx.changed.is_empty() && !out.moving[k] {
+            // none of its terms changed: it stays a root, with its classification and edge
+            if !seed.valid() {
+                out.edges.push(seed.dominated_by);
+            }
+            seed.evals = 0;
+            out.kept += 1;
             continue;
         }
         let u = ctx.axes[k];

@@ -108,10 +108,22 @@ pub struct WorldOptions {
 /// What `World::each_body` does to each body primitive.
 #[derive(Clone, Copy)]
 enum Job {
-    /// Migrate its seeds (all primitives, or the `affected` ones).
-    Migrate { pass: Pass, only_affected: bool },
+    /// Migrate its seeds.
+    Migrate { pass: Pass, subset: Subset },
     /// Make the contact pieces its last migration left for later.
     Pieces,
+}
+
+/// Which body primitives and seeds a migration visits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Subset {
+    /// Every seed of every body primitive.
+    All,
+    /// Every seed of the `affected` primitives.
+    Affected,
+    /// Of the `affected` primitives, the seeds that a bulge flagged in `bulge_changed` reaches
+    /// where they are (`migrate::Ctx::changed`).
+    ReachedByChangedBulges,
 }
 
 /// A running simulation.
@@ -416,7 +428,7 @@ impl World {
         }
         if any {
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
-            self.migrate(pass, true, self.solver.track, true, true, m);
+            self.migrate(pass, Subset::Affected, self.solver.track, true, true, m);
             self.influence(m);
         }
     }
@@ -519,13 +531,13 @@ impl World {
             self.prims.truncate(self.bodies);
             self.bulge_sites.clear();
             self.neighbours(m);
-            self.migrate(Pass::BulgeFree, false, track, substep, false, m);
+            self.migrate(Pass::BulgeFree, Subset::All, track, substep, false, m);
             self.place_bulges(track, m);
             self.contact_outputs(m);
         } else {
             self.neighbours(m);
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };
-            self.migrate(pass, false, track, substep, true, m);
+            self.migrate(pass, Subset::All, track, substep, true, m);
         }
         self.influence(m);
     }
@@ -675,15 +687,15 @@ impl World {
         m.phase_ms.neighbours += ms(t);
     }
 
-    /// Migrates the seeds of every body primitive, or only of the `affected` ones; with
-    /// `pieces` false their contact pieces are left to `contact_outputs`.
+    /// Migrates the seeds of `subset`; with `pieces` false their contact pieces are left to
+    /// `contact_outputs`.
     #[allow(clippy::too_many_arguments)]
-    fn migrate(&mut self, pass: Pass, only_affected: bool, track: f64, reuse: bool, pieces: bool, m: &mut StepMetrics) {
+    fn migrate(&mut self, pass: Pass, subset: Subset, track: f64, reuse: bool, pieces: bool, m: &mut StepMetrics) {
         let t = Instant::now();
-        self.each_body(Job::Migrate { pass, only_affected }, track, reuse, pieces);
+        self.each_body(Job::Migrate { pass, subset }, track, reuse, pieces);
         let n = self.n_seeds;
         for (i, o) in self.outs.iter().enumerate() {
-            if !only_affected || self.affected[i] {
+            if subset == Subset::All || self.affected[i] {
                 m.field_evals += o.evals as u64;
                 m.evals_per_seed_max = m.evals_per_seed_max.max(o.max_evals);
                 m.seed_migrations += (n - o.kept as usize) as u64;
@@ -717,6 +729,8 @@ impl World {
             fusion: self.fusion_possible,
             reuse: reuse && self.solver.keep_rigid_roots,
             pieces,
+            bodies: self.bodies,
+            changed: if matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }) { &self.bulge_changed } else { &[] },
         };
         let n = self.n_seeds;
         let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
@@ -733,7 +747,7 @@ impl World {
                 for (k, (s, o)) in s.chunks_mut(n).zip(o.iter_mut()).enumerate() {
                     let i = c * per + k;
                     match job {
-                        Job::Migrate { pass, only_affected } if !only_affected || affected[i] => migrate_primitive(&ctx, i, s, o, sc, pass),
+                        Job::Migrate { pass, subset } if subset == Subset::All || affected[i] => migrate_primitive(&ctx, i, s, o, sc, pass),
                         Job::Pieces if o.pieces_due => contact_output(&ctx, i, s, o, sc),
                         _ => {}
                     }
@@ -848,7 +862,7 @@ impl World {
         self.bulge_changed.clear();
         self.bulge_changed.resize(self.prims.len() - self.bodies, true);
         self.mark_affected();
-        self.migrate(Pass::WithBulges, true, track, false, false, m);
+        self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
         if fc <= 0.0 {
             return;
         }
@@ -920,7 +934,7 @@ impl World {
                 break;
             }
             self.mark_affected();
-            self.migrate(Pass::WithBulges, true, track, false, false, m);
+            self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
         }
     }
 

@@ -225,7 +225,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0xa6e9043d7f6e9f94;
+const RAIN_250_PINNED: u64 = 0xe26d5dcd1a7d97f0;
 
 /// The state hash of an embedded scene after 120 steps (in volume mode `mode` where given), and
 /// the most bulges it had on the way.
@@ -274,9 +274,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0xcc6f2e0931189930),
-    ("funnel-36-high", VolumeMode::Paper, 0xa7c885c5fb773c05),
-    ("clay", VolumeMode::Controlled, 0x34bdaef2eaa62df9),
+    ("funnel-36-high", VolumeMode::Controlled, 0x50217a24834be8f6),
+    ("funnel-36-high", VolumeMode::Paper, 0xb2c6342739531bff),
+    ("clay", VolumeMode::Controlled, 0x35315b7b1fe6a989),
 ];
 
 const PINNED: &[(&str, u64)] = &[

@@ -336,7 +336,7 @@ fn a_bulge_update_migrates_only_the_seeds_its_bulges_reach() {
     for _ in 0..150 {
         w.step();
     }
-    let m = w.relax().clone();
+    let m = *w.relax();
     assert!(m.bulges > 100, "the landing pile has bulges ({})", m.bulges);
     let seeds = 36 * 60;
     assert!(m.seeds_kept * 10 >= seeds as u64, "{} of the {seeds} seeds kept their roots in the passes with bulges", m.seeds_kept);

@@ -14,20 +14,28 @@ pub struct Fig11 {
     pub worst: (f64, f64),
 }
 
-/// Median step time of one scene in one mode: the median over `repeats` runs of each run's median.
-fn step_time(name: &str, mode: VolumeMode, b: &Budget) -> Result<f64> {
-    let mut runs = Vec::new();
+/// The modes of Figure 11, in the order each repeat runs them.
+const MODES: [VolumeMode; 3] = [VolumeMode::Off, VolumeMode::Paper, VolumeMode::Controlled];
+
+/// Median step time of one scene in each of `MODES`: the median over `repeats` runs of each
+/// run's median. A repeat runs the three modes one after the other, so that the machine's speed
+/// drifting over minutes moves the three alike (until session 14 each mode ran its repeats in
+/// a row, and a slow minute of the shared VM fell on one mode alone).
+fn step_times(name: &str, b: &Budget) -> Result<[f64; 3]> {
+    let mut runs: [Vec<f64>; 3] = Default::default();
     for _ in 0..b.repeats {
-        let mut s = scene(name)?;
-        s.volume.mode = mode;
-        let mut w = world(&s)?;
-        for _ in 0..b.fig11_steps / 2 {
-            w.step();
+        for (mode, runs) in MODES.into_iter().zip(&mut runs) {
+            let mut s = scene(name)?;
+            s.volume.mode = mode;
+            let mut w = world(&s)?;
+            for _ in 0..b.fig11_steps / 2 {
+                w.step();
+            }
+            let mut t: Vec<f64> = (0..b.fig11_steps).map(|_| w.step().step_ms).collect();
+            runs.push(median(&mut t));
         }
-        let mut t: Vec<f64> = (0..b.fig11_steps).map(|_| w.step().step_ms).collect();
-        runs.push(median(&mut t));
     }
-    Ok(median(&mut runs))
+    Ok(runs.map(|mut r| median(&mut r)))
 }
 
 pub fn run(b: &Budget, out: &Out) -> Result<Fig11> {
@@ -38,9 +46,7 @@ pub fn run(b: &Budget, out: &Out) -> Result<Fig11> {
     for n in [4, 18, 36] {
         for freq in ["low", "medium", "high"] {
             let name = format!("funnel-{n}-{freq}");
-            let off = step_time(&name, VolumeMode::Off, b)?;
-            let p = step_time(&name, VolumeMode::Paper, b)?;
-            let c = step_time(&name, VolumeMode::Controlled, b)?;
+            let [off, p, c] = step_times(&name, b)?;
             let (po, co) = ((p / off - 1.0) * 100.0, (c / off - 1.0) * 100.0);
             rows.push(vec![n.to_string(), freq.into(), "paper".into(), num(po)]);
             rows.push(vec![n.to_string(), freq.into(), "controlled".into(), num(co)]);
@@ -63,7 +69,7 @@ pub fn run(b: &Budget, out: &Out) -> Result<Fig11> {
     )?;
     let worst = (paper.iter().copied().fold(f64::NEG_INFINITY, f64::max), controlled.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     let md = format!(
-        "## 4. Figure 11 reproduced\n\nTime per step with volume preservation against without, for the nine funnel scenes, in one run: each figure is the median over {} runs of the median of {} steps (after {} untimed ones). The paper's bars reach about 90%.\n\n![figure 11](fig11.png)\n\n{table}\n",
+        "## 4. Figure 11 reproduced\n\nTime per step with volume preservation against without, for the nine funnel scenes, in one run: each figure is the median over {} runs of the median of {} steps (after {} untimed ones), each run taking `off`, `paper` and `controlled` one after the other. The paper's bars reach about 90%.\n\n![figure 11](fig11.png)\n\n{table}\n",
         b.repeats,
         b.fig11_steps,
         b.fig11_steps / 2

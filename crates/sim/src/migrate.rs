@@ -208,12 +208,13 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
     let alone = prims.strength[i] == 1.0 && is_alone(prims, nbrs, i);
     // in a pass of the bulge update, a seed migrates only where a changed bulge reaches it
-    // (`Ctx::changed`): `out.moving` marks those seeds
-    let any_reached = ctx.changed.is_empty() || mark_reached(ctx, i, seeds, pass, out);
+    // (`Ctx::changed`): `out.moving` marks those seeds (a primitive alone places all of its own)
+    let selective = !ctx.changed.is_empty() && !alone;
+    let any_reached = !selective || mark_reached(ctx, i, seeds, pass, out);
     if !alone && any_reached {
         // a seed that keeps its place needs no list (NaN: no window), nor does a sector of such
         let moving = &out.moving;
-        let skip = |k: usize| !ctx.changed.is_empty() && !moving[k];
+        let skip = |k: usize| selective && !moving[k];
         sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
     }
     let sectors = &*sectors;
@@ -241,7 +242,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             seed_pieces(ctx, i, seed, u, Some(hit.normal), &[], out, &mut load);
             continue;
         }
-        if !ctx.changed.is_empty() && !out.moving[k] {
+        if selective && !out.moving[k] {
             // none of its terms changed: it stays a root, with its classification and edge
             if !seed.valid() {
                 out.edges.push(seed.dominated_by);

@@ -200,6 +200,8 @@ pub struct World {
     /// Contact pieces of the last substep by (object, what it touches, piece), for the frame.
     pub(crate) contact_scratch: Vec<(u32, Touching, u32, DVec2, f64)>,
     pub(crate) area_scratch: Boundaries,
+    /// `object_areas`' scratch, one a task.
+    pub(crate) area_tasks: Vec<Boundaries>,
     pub(crate) snapshot: Snapshot,
 }
 
@@ -328,6 +330,7 @@ impl World {
             object_order: Vec::new(),
             contact_scratch: Vec::new(),
             area_scratch: Boundaries::default(),
+            area_tasks: Vec::new(),
             snapshot: Snapshot::default(),
             scene,
         };
@@ -769,7 +772,7 @@ impl World {
     }
 
     fn bulge_update(&mut self, track: f64, m: &mut StepMetrics, scratch: &mut BulgeScratch) {
-        let BulgeScratch { objects: per_object, last, best } = scratch;
+        let BulgeScratch { objects: per_object, last, best, measured, areas } = scratch;
         per_object.clear();
         let t = Instant::now();
         let n = self.n_seeds;
@@ -790,9 +793,24 @@ impl World {
         self.sites.sort_unstable_by(|a, b| {
             object[a.parent as usize].cmp(&object[b.parent as usize]).then(b.fan.total_cmp(&a.fan)).then(a.parent.cmp(&b.parent)).then(a.k.cmp(&b.k))
         });
-        // per object: bound the count, measure the bulge-free area, place
-        let mut k = 0;
         let (v, fp, fc) = (self.volume, self.fade_paper, self.fade_controlled);
+        // the bulge-free areas of the objects with sites, in parallel (`objects` is sorted by id,
+        // see `rebuild_objects`)
+        measured.clear();
+        if fc > 0.0 {
+            let mut k = 0;
+            while k < self.sites.len() {
+                let obj = self.prims.object[self.sites[k].parent as usize];
+                measured.push(self.objects.binary_search_by_key(&obj, |o| o.id).ok());
+                while k < self.sites.len() && self.prims.object[self.sites[k].parent as usize] == obj {
+                    k += 1;
+                }
+            }
+        }
+        self.object_areas(measured, areas);
+        let mut areas0 = areas.iter();
+        // per object: bound the count, place
+        let mut k = 0;
         self.bulge_slots.clear();
         self.bulge_slots.resize(self.bodies, 0);
         while k < self.sites.len() {
@@ -802,11 +820,10 @@ impl World {
                 e += 1;
             }
             let keep = (e - k).min(v.max_bulges_per_object as usize);
-            // `objects` is sorted by id (`rebuild_objects`)
             let index = self.objects.binary_search_by_key(&obj, |o| o.id).ok();
             let bodies: &[u32] = index.map_or(&[], |x| &self.objects[x].bodies);
             let rest: f64 = bodies.iter().map(|&i| self.rest_share[i as usize]).sum();
-            let area0 = if fc > 0.0 { self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, bodies) } else { 0.0 };
+            let area0 = if fc > 0.0 { *areas0.next().expect("one area an object with sites") } else { 0.0 };
             let loss: f64 = self.sites[k..k + keep].iter().map(|s| s.fan).sum();
             // the area the bulges restore: the rest area, or for an object of several primitives
             // at most the squash they can see (bulge-free area plus the sites' fan loss). An
@@ -880,13 +897,16 @@ impl World {
             let mut changed = false;
             self.bulge_changed.clear();
             self.bulge_changed.resize(self.prims.len() - self.bodies, false);
+            // every corrected object's area, in parallel
+            measured.clear();
+            measured.extend(per_object.iter().map(|ob| ob.index.filter(|_| ob.loss > 0.0)));
+            self.object_areas(measured, areas);
             for (idx, ob) in per_object.iter().enumerate() {
                 let ObjectBulges { object: obj, first, end, loss, area0, goal, .. } = *ob;
                 if loss <= 0.0 {
                     continue;
                 }
-                let bodies: &[u32] = ob.index.map_or(&[], |x| &self.objects[x].bodies);
-                let area = self.area_scratch.object_area(&self.prims, &self.seeds, n, &self.axes, bodies);
+                let area = areas[idx];
                 let target = area0 + fc * (goal - area0);
                 let err = (area - target).abs();
                 let c = self.controllers.get_mut(obj).expect("inserted above");
@@ -936,6 +956,33 @@ impl World {
             self.mark_affected();
             self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
         }
+    }
+
+    /// The seed estimate of each object `objects[q]` indexes (`Boundaries::object_area`; 0 for
+    /// `None`) into `out`, in parallel: tasks of consecutive objects, each with its own scratch.
+    /// Each area is one object's sum: the same bits on any thread count.
+    fn object_areas(&mut self, objects: &[Option<usize>], out: &mut Vec<f64>) {
+        out.clear();
+        out.resize(objects.len(), 0.0);
+        if objects.is_empty() {
+            return;
+        }
+        let per = objects.len().div_ceil(8 * self.threads).clamp(1, 64);
+        let tasks = objects.len().div_ceil(per);
+        if self.area_tasks.len() < tasks {
+            self.area_tasks.resize_with(tasks, Default::default);
+        }
+        let (prims, seeds, axes, n, all) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
+        let scratch = &mut self.area_tasks[..tasks];
+        self.pool.install(|| {
+            out.par_chunks_mut(per).zip(objects.par_chunks(per)).zip(scratch.par_iter_mut()).for_each(|((out, objects), b)| {
+                for (a, x) in out.iter_mut().zip(objects) {
+                    if let Some(x) = *x {
+                        *a = b.object_area(prims, seeds, n, axes, &all[x].bodies);
+                    }
+                }
+            });
+        });
     }
 
     /// Sets the strengths of bulges `first..end` (one object's) for controller gain `gain`.
@@ -1256,6 +1303,9 @@ pub(crate) struct BulgeScratch {
     last: Vec<Option<(f64, f64)>>,
     /// `(|error|, gain)` best measured, per object.
     best: Vec<(f64, f64)>,
+    /// The objects (`World::objects` indices) whose areas a pass measures, and their areas.
+    measured: Vec<Option<usize>>,
+    areas: Vec<f64>,
 }
 
 fn ms(t: Instant) -> f64 {

@@ -960,15 +960,22 @@ impl World {
 
     /// The seed estimate of each object `objects[q]` indexes (`Boundaries::object_area`; 0 for
     /// `None`) into `out`, in parallel: tasks of consecutive objects, each with its own scratch.
-    /// Each area is one object's sum: the same bits on any thread count.
+    /// Each area is one object's sum: the same bits on any thread count. A task measures at
+    /// least `MIN_AREAS_A_TASK` objects, and fewer are measured on the calling thread.
     fn object_areas(&mut self, objects: &[Option<usize>], out: &mut Vec<f64>) {
         out.clear();
         out.resize(objects.len(), 0.0);
-        if objects.is_empty() {
+        let per = objects.len().div_ceil(8 * self.threads).clamp(MIN_AREAS_A_TASK, 64);
+        let tasks = objects.len().div_ceil(per);
+        if tasks <= 1 {
+            let (prims, seeds, axes, n, all, b) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects, &mut self.area_scratch);
+            for (a, x) in out.iter_mut().zip(objects) {
+                if let Some(x) = *x {
+                    *a = b.object_area(prims, seeds, n, axes, &all[x].bodies);
+                }
+            }
             return;
         }
-        let per = objects.len().div_ceil(8 * self.threads).clamp(1, 64);
-        let tasks = objects.len().div_ceil(per);
         if self.area_tasks.len() < tasks {
             self.area_tasks.resize_with(tasks, Default::default);
         }
@@ -1307,6 +1314,11 @@ pub(crate) struct BulgeScratch {
     measured: Vec<Option<usize>>,
     areas: Vec<f64>,
 }
+
+/// The fewest objects one task of `World::object_areas` measures: an area takes about a
+/// microsecond, and `funnel-36-high`'s 36 objects in 3 tasks took no less time on 2 threads than on one
+/// (the update's area work over 240 steps: 12.1 ms against 11.3).
+const MIN_AREAS_A_TASK: usize = 32;
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3

@@ -84,6 +84,17 @@ impl Couplings {
         self.range.push((start, self.members.len() as u32));
     }
 
+    /// Appends `other`'s couplings, in their order (as if each had been pushed here).
+    pub fn append(&mut self, other: &Couplings) {
+        let offset = self.members.len() as u32;
+        self.body.extend_from_slice(&other.body);
+        self.normal.extend_from_slice(&other.normal);
+        self.kappa.extend_from_slice(&other.kappa);
+        self.delta.extend_from_slice(&other.delta);
+        self.range.extend(other.range.iter().map(|&(a, b)| (a + offset, b + offset)));
+        self.members.extend_from_slice(&other.members);
+    }
+
     /// `g . x` of coupling `l`.
     fn project(&self, l: usize, x: &[DVec2]) -> f64 {
         let (a, b) = self.range[l];
@@ -235,6 +246,37 @@ mod tests {
         let expect = (v0 - h * k / m * x0) / (1.0 + h * h * k / m);
         assert!((v1 - expect).abs() < 1e-9 * expect.abs(), "{v1} against {expect}");
         assert!(dv[0].x.abs() < 1e-12);
+    }
+
+    #[test]
+    fn appended_buffers_solve_to_the_bits_of_one() {
+        // the couplings of two tasks, appended, against the same couplings pushed in one buffer
+        let mass = [2.0, 1.0, 3.0];
+        let vel = [DVec2::new(0.5, -1.0), DVec2::new(1.0, 0.2), DVec2::new(-0.3, 2.0)];
+        let force = [DVec2::new(3.0, 1.0), DVec2::new(-2.0, 4.0), DVec2::new(-1.0, -5.0)];
+        let couplings = [
+            (0, DVec2::Y, 4e5, 20.0, vec![(1u32, 0.6), (2, 0.4)]),
+            (1, DVec2::new(0.6, 0.8), 3e5, 0.0, vec![(0, 1.0)]),
+            (1, DVec2::X, 0.0, 15.0, vec![]),
+            (2, -DVec2::Y, 2e5, 5.0, vec![(1, 0.3), (0, 0.7)]),
+        ];
+        let mut one = Couplings::default();
+        let (mut first, mut second) = (Couplings::default(), Couplings::default());
+        for (k, (i, n, kappa, delta, members)) in couplings.iter().enumerate() {
+            one.push(*i, *n, *kappa, *delta, members.iter().copied());
+            let task = if k < 2 { &mut first } else { &mut second };
+            task.push(*i, *n, *kappa, *delta, members.iter().copied());
+        }
+        let mut joined = Couplings::default();
+        joined.append(&first);
+        joined.append(&second);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let its = one.solve(&mass, &vel, &force, DVec2::new(0.0, -9.8), 1.0 / 60.0, &mut a);
+        assert_eq!(joined.solve(&mass, &vel, &force, DVec2::new(0.0, -9.8), 1.0 / 60.0, &mut b), its);
+        let bits = |v: &[DVec2]| v.iter().flat_map(|d| [d.x.to_bits(), d.y.to_bits()]).collect::<Vec<_>>();
+        assert!(its > 0);
+        assert_eq!(bits(&a), bits(&b));
+        assert_eq!(joined.range, one.range);
     }
 
     #[test]

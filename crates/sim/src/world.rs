@@ -200,6 +200,8 @@ pub struct World {
     /// Contact pieces of the last substep by (object, what it touches, piece), for the frame.
     pub(crate) contact_scratch: Vec<(u32, Touching, u32, DVec2, f64)>,
     pub(crate) area_scratch: Boundaries,
+    /// `couple_pieces`' buffers, one a task.
+    pub(crate) coupling_tasks: Vec<Couplings>,
     /// `object_areas`' scratch, one a task.
     pub(crate) area_tasks: Vec<Boundaries>,
     pub(crate) snapshot: Snapshot,
@@ -331,6 +333,7 @@ impl World {
             contact_scratch: Vec::new(),
             area_scratch: Boundaries::default(),
             area_tasks: Vec::new(),
+            coupling_tasks: Vec::new(),
             snapshot: Snapshot::default(),
             scene,
         };
@@ -1131,19 +1134,33 @@ impl World {
 
     /// The contact pieces' couplings for the implicit solve, primitive after primitive (their
     /// stiffness and damping as `contact_forces` left them; members that are bulges stand for
-    /// their parents, which carry them).
-    fn couple_pieces(&self, couplings: &mut Couplings) {
-        for (i, o) in self.outs.iter().enumerate() {
-            for p in &o.contacts.pieces {
-                let members = o.contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (self.prims.body_of(j as usize) as u32, fj / p.field));
-                let members = if let Touching::Object(_) = p.with { Some(members) } else { None };
-                couplings.push(i, p.normal, p.kappa, p.delta, members.into_iter().flatten());
-            }
+    /// their parents, which carry them). Tasks of consecutive primitives make theirs in
+    /// parallel, each in its own buffer, and the buffers are appended in order: the couplings
+    /// of one primitive after another, whatever the thread count.
+    fn couple_pieces(&mut self, couplings: &mut Couplings) {
+        let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
+        let tasks = self.bodies.div_ceil(per);
+        if self.coupling_tasks.len() < tasks {
+            self.coupling_tasks.resize_with(tasks, Default::default);
+        }
+        let (prims, outs, buffers) = (&self.prims, &self.outs, &mut self.coupling_tasks[..tasks]);
+        self.pool.install(|| {
+            outs.par_chunks(per).zip(buffers.par_iter_mut()).enumerate().for_each(|(c, (outs, buffer))| {
+                buffer.clear();
+                for (k, o) in outs.iter().enumerate() {
+                    for p in &o.contacts.pieces {
+                        let members = o.contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (prims.body_of(j as usize) as u32, fj / p.field));
+                        let members = if let Touching::Object(_) = p.with { Some(members) } else { None };
+                        buffer.push(c * per + k, p.normal, p.kappa, p.delta, members.into_iter().flatten());
+                    }
+                }
+            });
+        });
+        for buffer in &self.coupling_tasks[..tasks] {
+            couplings.append(buffer);
         }
     }
 
-    /// Rebuilds `objects` from the primitives' object ids, reusing the entries (and their
-    /// lists' memory) that are already there.
     fn rebuild_objects(&mut self) {
         let order = &mut self.object_order;
         order.clear();

@@ -57,6 +57,14 @@ impl Boundaries {
         }
     }
 
+    /// Appends `other`'s loops and points, in their order (as if its objects had been added
+    /// here after this one's).
+    pub fn append(&mut self, other: &Boundaries) {
+        let offset = self.points.len() as u32;
+        self.points.extend_from_slice(&other.points);
+        self.loops.extend(other.loops.iter().map(|l| BoundaryLoop { start: l.start + offset, ..*l }));
+    }
+
     /// The seed estimate of one object's area (its loops' signed areas summed); the loops are
     /// built in this scratch structure and cleared first.
     pub fn object_area(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], list: &[u32]) -> f64 {

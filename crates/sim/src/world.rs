@@ -995,6 +995,32 @@ impl World {
         });
     }
 
+    /// Every object's boundary loops, in the order of `objects`: tasks of at least
+    /// `MIN_AREAS_A_TASK` consecutive objects build theirs in parallel, each in its own scratch,
+    /// and the scratches are appended in order (the loops, points and areas of one object after
+    /// another, whatever the thread count).
+    fn rebuild_boundaries(&mut self) {
+        let (prims, seeds, axes, n, objects) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
+        let per = objects.len().div_ceil(8 * self.threads).max(MIN_AREAS_A_TASK);
+        let tasks = objects.len().div_ceil(per);
+        if tasks <= 1 {
+            self.boundaries.rebuild(prims, seeds, n, axes, objects.iter().map(|o| (o.id, &o.bodies[..])));
+            return;
+        }
+        if self.area_tasks.len() < tasks {
+            self.area_tasks.resize_with(tasks, Default::default);
+        }
+        let scratch = &mut self.area_tasks[..tasks];
+        self.pool.install(|| {
+            objects.par_chunks(per).zip(scratch.par_iter_mut()).for_each(|(objects, b)| b.rebuild(prims, seeds, n, axes, objects.iter().map(|o| (o.id, &o.bodies[..]))));
+        });
+        self.boundaries.points.clear();
+        self.boundaries.loops.clear();
+        for b in &self.area_tasks[..tasks] {
+            self.boundaries.append(b);
+        }
+    }
+
     /// Sets the strengths of bulges `first..end` (one object's) for controller gain `gain`.
     fn set_gain(&mut self, first: usize, end: usize, fade_paper: f64, gain: f64) {
         for b in first..end {
@@ -1215,7 +1241,7 @@ impl World {
     fn finish_step(&mut self, m: &mut StepMetrics, start: Instant) {
         self.rebuild_objects();
         let t = Instant::now();
-        self.boundaries.rebuild(&self.prims, &self.seeds, self.n_seeds, &self.axes, self.objects.iter().map(|o| (o.id, &o.bodies[..])));
+        self.rebuild_boundaries();
         for o in &mut self.objects {
             o.area = 0.0;
         }
@@ -1332,7 +1358,7 @@ pub(crate) struct BulgeScratch {
     areas: Vec<f64>,
 }
 
-/// The fewest objects one task of `World::object_areas` measures: an area takes about a
+/// The fewest objects one task of `World::object_areas` or `World::rebuild_boundaries` takes: an area takes about a
 /// microsecond, and `funnel-36-high`'s 36 objects in 3 tasks took no less time on 2 threads than on one
 /// (the update's area work over 240 steps: 12.1 ms against 11.3).
 const MIN_AREAS_A_TASK: usize = 32;

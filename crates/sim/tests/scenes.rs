@@ -227,6 +227,27 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
 
 const RAIN_250_PINNED: u64 = 0xe26d5dcd1a7d97f0;
 
+#[test]
+fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
+    // rain-250 has hundreds of objects: the world builds their loops in tasks, appended in order
+    let s = isoblob_sim::embedded::embedded("rain-250").unwrap().unwrap();
+    let mut w = World::new(&s, WorldOptions { threads: 2, seeds: None }).unwrap();
+    for _ in 0..200 {
+        w.step();
+    }
+    let f = w.frame();
+    assert!(f.objects.len() >= 128, "{} objects", f.objects.len());
+    let mut one = isoblob_sim::boundary::Boundaries::default();
+    one.rebuild(f.primitives, f.seeds, f.seeds_per_primitive, f.axes, f.objects.iter().map(|o| (o.id, &o.bodies[..])));
+    let bits = |b: &isoblob_sim::boundary::Boundaries| {
+        let points: Vec<u64> = b.points.iter().flat_map(|p| [p.x.to_bits(), p.y.to_bits()]).collect();
+        let loops: Vec<(u32, u32, u32, u64)> = b.loops.iter().map(|l| (l.object, l.start, l.len, l.area.to_bits())).collect();
+        (points, loops)
+    };
+    assert_eq!(bits(f.boundaries), bits(&one));
+    assert!(f.boundaries.loops.len() >= f.objects.len());
+}
+
 /// The state hash of an embedded scene after 120 steps (in volume mode `mode` where given), and
 /// the most bulges it had on the way.
 fn after_120_steps(name: &str, mode: Option<VolumeMode>) -> (u64, usize) {

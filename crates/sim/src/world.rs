@@ -182,7 +182,8 @@ pub struct World {
     pub(crate) rest_share: Vec<f64>,
     pub(crate) controllers: Controllers,
     pub(crate) sites: Vec<Site>,
-    pub(crate) site_scratch: Vec<(f64, f64, usize, usize)>,
+    /// `find_sites`' buffers and scratch, one a task.
+    pub(crate) site_tasks: Vec<SiteBuffer>,
     /// For each bulge (index - bodies): its site and its paper-mode strength.
     pub(crate) bulge_sites: Vec<(Site, f64)>,
     pub(crate) affected: Vec<bool>,
@@ -321,7 +322,7 @@ impl World {
             rest_share: vec![0.0; bodies],
             controllers: Controllers::default(),
             sites: Vec::new(),
-            site_scratch: Vec::new(),
+            site_tasks: Vec::new(),
             bulge_sites: Vec::new(),
             affected: vec![false; bodies],
             surfaced: vec![0; bodies],
@@ -783,9 +784,29 @@ impl World {
         self.sites.clear();
         // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
         let merge = self.fade_paper <= 0.0;
-        for i in 0..self.bodies {
-            let r = 0.5 * self.prims.radius[i];
-            find_sites(i as u32, &self.seeds[i * n..(i + 1) * n], r, merge, &mut self.sites, &mut self.site_scratch);
+        // tasks of at least MIN_PER_TASK consecutive primitives find theirs in parallel,
+        // each in its own buffer, and the buffers are appended in order (the sort below orders
+        // them by a unique key anyway); fewer primitives are visited on the calling thread
+        let per = self.bodies.div_ceil(8 * self.threads).clamp(MIN_PER_TASK, 64);
+        let tasks = self.bodies.div_ceil(per);
+        if self.site_tasks.len() < tasks.max(1) {
+            self.site_tasks.resize_with(tasks.max(1), Default::default);
+        }
+        let (prims, seeds, buffers) = (&self.prims, &self.seeds, &mut self.site_tasks[..tasks.max(1)]);
+        let find = |c: usize, seeds: &[Seed], (sites, scratch): &mut SiteBuffer| {
+            sites.clear();
+            for (k, seeds) in seeds.chunks(n).enumerate() {
+                let i = c * per + k;
+                find_sites(i as u32, seeds, 0.5 * prims.radius[i], merge, sites, scratch);
+            }
+        };
+        if tasks <= 1 {
+            find(0, &seeds[..self.bodies * n], &mut buffers[0]);
+        } else {
+            self.pool.install(|| seeds[..self.bodies * n].par_chunks(per * n).zip(buffers.par_iter_mut()).enumerate().for_each(|(c, (seeds, b))| find(c, seeds, b)));
+        }
+        for (sites, _) in &self.site_tasks[..tasks] {
+            self.sites.extend_from_slice(sites);
         }
         if self.sites.is_empty() {
             m.phase_ms.volume += ms(t);
@@ -964,11 +985,11 @@ impl World {
     /// The seed estimate of each object `objects[q]` indexes (`Boundaries::object_area`; 0 for
     /// `None`) into `out`, in parallel: tasks of consecutive objects, each with its own scratch.
     /// Each area is one object's sum: the same bits on any thread count. A task measures at
-    /// least `MIN_AREAS_A_TASK` objects, and fewer are measured on the calling thread.
+    /// least `MIN_PER_TASK` objects, and fewer are measured on the calling thread.
     fn object_areas(&mut self, objects: &[Option<usize>], out: &mut Vec<f64>) {
         out.clear();
         out.resize(objects.len(), 0.0);
-        let per = objects.len().div_ceil(8 * self.threads).clamp(MIN_AREAS_A_TASK, 64);
+        let per = objects.len().div_ceil(8 * self.threads).clamp(MIN_PER_TASK, 64);
         let tasks = objects.len().div_ceil(per);
         if tasks <= 1 {
             let (prims, seeds, axes, n, all, b) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects, &mut self.area_scratch);
@@ -996,12 +1017,12 @@ impl World {
     }
 
     /// Every object's boundary loops, in the order of `objects`: tasks of at least
-    /// `MIN_AREAS_A_TASK` consecutive objects build theirs in parallel, each in its own scratch,
+    /// `MIN_PER_TASK` consecutive objects build theirs in parallel, each in its own scratch,
     /// and the scratches are appended in order (the loops, points and areas of one object after
     /// another, whatever the thread count).
     fn rebuild_boundaries(&mut self) {
         let (prims, seeds, axes, n, objects) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
-        let per = objects.len().div_ceil(8 * self.threads).max(MIN_AREAS_A_TASK);
+        let per = objects.len().div_ceil(8 * self.threads).max(MIN_PER_TASK);
         let tasks = objects.len().div_ceil(per);
         if tasks <= 1 {
             self.boundaries.rebuild(prims, seeds, n, axes, objects.iter().map(|o| (o.id, &o.bodies[..])));
@@ -1358,10 +1379,14 @@ pub(crate) struct BulgeScratch {
     areas: Vec<f64>,
 }
 
-/// The fewest objects one task of `World::object_areas` or `World::rebuild_boundaries` takes: an area takes about a
+/// One task's sites and `find_sites`' scratch.
+type SiteBuffer = (Vec<Site>, Vec<(f64, f64, usize, usize)>);
+
+/// The fewest objects (primitives for the sites) one task of `World::object_areas`,
+/// `World::rebuild_boundaries` or the bulge update's sites takes: an area takes about a
 /// microsecond, and `funnel-36-high`'s 36 objects in 3 tasks took no less time on 2 threads than on one
 /// (the update's area work over 240 steps: 12.1 ms against 11.3).
-const MIN_AREAS_A_TASK: usize = 32;
+const MIN_PER_TASK: usize = 32;
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3

@@ -784,10 +784,10 @@ impl World {
         self.sites.clear();
         // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
         let merge = self.fade_paper <= 0.0;
-        // tasks of at least MIN_PER_TASK consecutive primitives find theirs in parallel,
-        // each in its own buffer, and the buffers are appended in order (the sort below orders
-        // them by a unique key anyway); fewer primitives are visited on the calling thread
-        let per = self.bodies.div_ceil(8 * self.threads).clamp(MIN_PER_TASK, 64);
+        // tasks of consecutive primitives (`task_size`) find theirs in parallel, each in its own
+        // buffer, and the buffers are appended in order (the sort below orders them by a unique
+        // key anyway); one task runs on the calling thread
+        let per = task_size(self.bodies, self.threads);
         let tasks = self.bodies.div_ceil(per);
         if self.site_tasks.len() < tasks.max(1) {
             self.site_tasks.resize_with(tasks.max(1), Default::default);
@@ -983,13 +983,13 @@ impl World {
     }
 
     /// The seed estimate of each object `objects[q]` indexes (`Boundaries::object_area`; 0 for
-    /// `None`) into `out`, in parallel: tasks of consecutive objects, each with its own scratch.
-    /// Each area is one object's sum: the same bits on any thread count. A task measures at
-    /// least `MIN_PER_TASK` objects, and fewer are measured on the calling thread.
+    /// `None`) into `out`, in parallel: tasks of consecutive objects (`task_size`; one task runs
+    /// on the calling thread), each with its own scratch. Each area is one object's sum: the
+    /// same bits on any thread count.
     fn object_areas(&mut self, objects: &[Option<usize>], out: &mut Vec<f64>) {
         out.clear();
         out.resize(objects.len(), 0.0);
-        let per = objects.len().div_ceil(8 * self.threads).clamp(MIN_PER_TASK, 64);
+        let per = task_size(objects.len(), self.threads);
         let tasks = objects.len().div_ceil(per);
         if tasks <= 1 {
             let (prims, seeds, axes, n, all, b) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects, &mut self.area_scratch);
@@ -1016,13 +1016,13 @@ impl World {
         });
     }
 
-    /// Every object's boundary loops, in the order of `objects`: tasks of at least
-    /// `MIN_PER_TASK` consecutive objects build theirs in parallel, each in its own scratch,
-    /// and the scratches are appended in order (the loops, points and areas of one object after
-    /// another, whatever the thread count).
+    /// Every object's boundary loops, in the order of `objects`: tasks of consecutive objects
+    /// (`task_size`) build theirs in parallel, each in its own scratch, and the scratches are
+    /// appended in order (the loops, points and areas of one object after another, whatever the
+    /// thread count).
     fn rebuild_boundaries(&mut self) {
         let (prims, seeds, axes, n, objects) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
-        let per = objects.len().div_ceil(8 * self.threads).max(MIN_PER_TASK);
+        let per = task_size(objects.len(), self.threads);
         let tasks = objects.len().div_ceil(per);
         if tasks <= 1 {
             self.boundaries.rebuild(prims, seeds, n, axes, objects.iter().map(|o| (o.id, &o.bodies[..])));
@@ -1181,28 +1181,31 @@ impl World {
 
     /// The contact pieces' couplings for the implicit solve, primitive after primitive (their
     /// stiffness and damping as `contact_forces` left them; members that are bulges stand for
-    /// their parents, which carry them). Tasks of consecutive primitives make theirs in
-    /// parallel, each in its own buffer, and the buffers are appended in order: the couplings
-    /// of one primitive after another, whatever the thread count.
+    /// their parents, which carry them). Tasks of consecutive primitives (`task_size`) make
+    /// theirs in parallel, each in its own buffer, and the buffers are appended in order: the
+    /// couplings of one primitive after another, whatever the thread count.
     fn couple_pieces(&mut self, couplings: &mut Couplings) {
-        let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
+        let per = task_size(self.bodies, self.threads);
         let tasks = self.bodies.div_ceil(per);
         if self.coupling_tasks.len() < tasks {
             self.coupling_tasks.resize_with(tasks, Default::default);
         }
         let (prims, outs, buffers) = (&self.prims, &self.outs, &mut self.coupling_tasks[..tasks]);
-        self.pool.install(|| {
-            outs.par_chunks(per).zip(buffers.par_iter_mut()).enumerate().for_each(|(c, (outs, buffer))| {
-                buffer.clear();
-                for (k, o) in outs.iter().enumerate() {
-                    for p in &o.contacts.pieces {
-                        let members = o.contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (prims.body_of(j as usize) as u32, fj / p.field));
-                        let members = if let Touching::Object(_) = p.with { Some(members) } else { None };
-                        buffer.push(c * per + k, p.normal, p.kappa, p.delta, members.into_iter().flatten());
-                    }
+        let make = |c: usize, outs: &[PrimOut], buffer: &mut Couplings| {
+            buffer.clear();
+            for (k, o) in outs.iter().enumerate() {
+                for p in &o.contacts.pieces {
+                    let members = o.contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (prims.body_of(j as usize) as u32, fj / p.field));
+                    let members = if let Touching::Object(_) = p.with { Some(members) } else { None };
+                    buffer.push(c * per + k, p.normal, p.kappa, p.delta, members.into_iter().flatten());
                 }
-            });
-        });
+            }
+        };
+        match buffers {
+            [] => {}
+            [one] => make(0, outs, one),
+            _ => self.pool.install(|| outs.par_chunks(per).zip(buffers.par_iter_mut()).enumerate().for_each(|(c, (outs, buffer))| make(c, outs, buffer))),
+        }
         for buffer in &self.coupling_tasks[..tasks] {
             couplings.append(buffer);
         }
@@ -1379,13 +1382,23 @@ pub(crate) struct BulgeScratch {
     areas: Vec<f64>,
 }
 
+/// The items (primitives or objects) a task of the step's lighter parallel phases takes (the
+/// bulge update's sites and areas, the contact pieces' couplings, the frame's boundaries): about
+/// eight tasks a thread, of at least `MIN_PER_TASK` and at most 64 items; all of them (one task,
+/// on the calling thread) where fewer than two such tasks would come.
+fn task_size(len: usize, threads: usize) -> usize {
+    if len < 2 * MIN_PER_TASK {
+        return len.max(1);
+    }
+    len.div_ceil(8 * threads).clamp(MIN_PER_TASK, 64)
+}
+
 /// One task's sites and `find_sites`' scratch.
 type SiteBuffer = (Vec<Site>, Vec<(f64, f64, usize, usize)>);
 
-/// The fewest objects (primitives for the sites) one task of `World::object_areas`,
-/// `World::rebuild_boundaries` or the bulge update's sites takes: an area takes about a
-/// microsecond, and `funnel-36-high`'s 36 objects in 3 tasks took no less time on 2 threads than on one
-/// (the update's area work over 240 steps: 12.1 ms against 11.3).
+/// The fewest items a task of `task_size` takes: an object's area takes about a microsecond, and
+/// `funnel-36-high`'s 36 objects in 3 tasks took no less time on 2 threads than on one (the
+/// update's area work over 240 steps: 12.1 ms against 11.3).
 const MIN_PER_TASK: usize = 32;
 
 fn ms(t: Instant) -> f64 {

@@ -1211,6 +1211,8 @@ impl World {
         }
     }
 
+    /// Rebuilds `objects` from the primitives' object ids, reusing the entries (and their
+    /// lists' memory) that are already there.
     fn rebuild_objects(&mut self) {
         let order = &mut self.object_order;
         order.clear();

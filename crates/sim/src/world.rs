@@ -203,8 +203,10 @@ pub struct World {
     pub(crate) area_scratch: Boundaries,
     /// `couple_pieces`' buffers, one a task.
     pub(crate) coupling_tasks: Vec<Couplings>,
-    /// `object_areas`' scratch, one a task.
-    pub(crate) area_tasks: Vec<Boundaries>,
+    /// `object_areas`' scratch and areas, one a task.
+    pub(crate) area_tasks: Vec<(Boundaries, Vec<f64>)>,
+    /// `rebuild_boundaries`' loops, one a task.
+    pub(crate) boundary_tasks: Vec<Boundaries>,
     pub(crate) snapshot: Snapshot,
 }
 
@@ -334,6 +336,7 @@ impl World {
             contact_scratch: Vec::new(),
             area_scratch: Boundaries::default(),
             area_tasks: Vec::new(),
+            boundary_tasks: Vec::new(),
             coupling_tasks: Vec::new(),
             snapshot: Snapshot::default(),
             scene,
@@ -784,28 +787,15 @@ impl World {
         self.sites.clear();
         // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
         let merge = self.fade_paper <= 0.0;
-        // tasks of consecutive primitives (`task_size`) find theirs in parallel, each in its own
-        // buffer, and the buffers are appended in order (the sort below orders them by a unique
-        // key anyway); one task runs on the calling thread
-        let per = task_size(self.bodies, self.threads);
-        let tasks = self.bodies.div_ceil(per);
-        if self.site_tasks.len() < tasks.max(1) {
-            self.site_tasks.resize_with(tasks.max(1), Default::default);
-        }
-        let (prims, seeds, buffers) = (&self.prims, &self.seeds, &mut self.site_tasks[..tasks.max(1)]);
-        let find = |c: usize, seeds: &[Seed], (sites, scratch): &mut SiteBuffer| {
+        // found in tasks, appended in order (the sort below orders them by a unique key anyway)
+        let (prims, seeds) = (&self.prims, &self.seeds);
+        let found = in_tasks(&self.pool, self.threads, self.bodies, &mut self.site_tasks, |range, (sites, scratch)| {
             sites.clear();
-            for (k, seeds) in seeds.chunks(n).enumerate() {
-                let i = c * per + k;
-                find_sites(i as u32, seeds, 0.5 * prims.radius[i], merge, sites, scratch);
+            for i in range {
+                find_sites(i as u32, &seeds[i * n..(i + 1) * n], 0.5 * prims.radius[i], merge, sites, scratch);
             }
-        };
-        if tasks <= 1 {
-            find(0, &seeds[..self.bodies * n], &mut buffers[0]);
-        } else {
-            self.pool.install(|| seeds[..self.bodies * n].par_chunks(per * n).zip(buffers.par_iter_mut()).enumerate().for_each(|(c, (seeds, b))| find(c, seeds, b)));
-        }
-        for (sites, _) in &self.site_tasks[..tasks] {
+        });
+        for (sites, _) in found {
             self.sites.extend_from_slice(sites);
         }
         if self.sites.is_empty() {
@@ -818,21 +808,24 @@ impl World {
             object[a.parent as usize].cmp(&object[b.parent as usize]).then(b.fan.total_cmp(&a.fan)).then(a.parent.cmp(&b.parent)).then(a.k.cmp(&b.k))
         });
         let (v, fp, fc) = (self.volume, self.fade_paper, self.fade_controlled);
-        // the bulge-free areas of the objects with sites, in parallel (`objects` is sorted by id,
-        // see `rebuild_objects`)
+        // each object with sites: its index in `objects` (sorted by id, see `rebuild_objects`), and
+        // in `controlled` mode its bulge-free area, measured in parallel
         measured.clear();
-        if fc > 0.0 {
-            let mut k = 0;
-            while k < self.sites.len() {
-                let obj = self.prims.object[self.sites[k].parent as usize];
-                measured.push(self.objects.binary_search_by_key(&obj, |o| o.id).ok());
-                while k < self.sites.len() && self.prims.object[self.sites[k].parent as usize] == obj {
-                    k += 1;
-                }
+        let mut k = 0;
+        while k < self.sites.len() {
+            let obj = self.prims.object[self.sites[k].parent as usize];
+            measured.push(self.objects.binary_search_by_key(&obj, |o| o.id).ok());
+            while k < self.sites.len() && self.prims.object[self.sites[k].parent as usize] == obj {
+                k += 1;
             }
         }
-        self.object_areas(measured, areas);
-        let mut areas0 = areas.iter();
+        if fc > 0.0 {
+            self.object_areas(measured, areas);
+        } else {
+            areas.clear();
+            areas.resize(measured.len(), 0.0);
+        }
+        let mut objects_with_sites = measured.iter().copied().zip(areas.iter().copied());
         // per object: bound the count, place
         let mut k = 0;
         self.bulge_slots.clear();
@@ -844,10 +837,9 @@ impl World {
                 e += 1;
             }
             let keep = (e - k).min(v.max_bulges_per_object as usize);
-            let index = self.objects.binary_search_by_key(&obj, |o| o.id).ok();
+            let (index, area0) = objects_with_sites.next().expect("one entry an object with sites");
             let bodies: &[u32] = index.map_or(&[], |x| &self.objects[x].bodies);
             let rest: f64 = bodies.iter().map(|&i| self.rest_share[i as usize]).sum();
-            let area0 = if fc > 0.0 { *areas0.next().expect("one area an object with sites") } else { 0.0 };
             let loss: f64 = self.sites[k..k + keep].iter().map(|s| s.fan).sum();
             // the area the bulges restore: the rest area, or for an object of several primitives
             // at most the squash they can see (bulge-free area plus the sites' fan loss). An
@@ -983,61 +975,31 @@ impl World {
     }
 
     /// The seed estimate of each object `objects[q]` indexes (`Boundaries::object_area`; 0 for
-    /// `None`) into `out`, in parallel: tasks of consecutive objects (`task_size`; one task runs
-    /// on the calling thread), each with its own scratch. Each area is one object's sum: the
+    /// `None`) into `out`, measured in tasks (`in_tasks`). Each area is one object's sum: the
     /// same bits on any thread count.
     fn object_areas(&mut self, objects: &[Option<usize>], out: &mut Vec<f64>) {
-        out.clear();
-        out.resize(objects.len(), 0.0);
-        let per = task_size(objects.len(), self.threads);
-        let tasks = objects.len().div_ceil(per);
-        if tasks <= 1 {
-            let (prims, seeds, axes, n, all, b) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects, &mut self.area_scratch);
-            for (a, x) in out.iter_mut().zip(objects) {
-                if let Some(x) = *x {
-                    *a = b.object_area(prims, seeds, n, axes, &all[x].bodies);
-                }
-            }
-            return;
-        }
-        if self.area_tasks.len() < tasks {
-            self.area_tasks.resize_with(tasks, Default::default);
-        }
         let (prims, seeds, axes, n, all) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
-        let scratch = &mut self.area_tasks[..tasks];
-        self.pool.install(|| {
-            out.par_chunks_mut(per).zip(objects.par_chunks(per)).zip(scratch.par_iter_mut()).for_each(|((out, objects), b)| {
-                for (a, x) in out.iter_mut().zip(objects) {
-                    if let Some(x) = *x {
-                        *a = b.object_area(prims, seeds, n, axes, &all[x].bodies);
-                    }
-                }
-            });
+        let measured = in_tasks(&self.pool, self.threads, objects.len(), &mut self.area_tasks, |range, (b, areas)| {
+            areas.clear();
+            areas.extend(objects[range].iter().map(|x| x.map_or(0.0, |x| b.object_area(prims, seeds, n, axes, &all[x].bodies))));
         });
+        out.clear();
+        for (_, areas) in measured {
+            out.extend_from_slice(areas);
+        }
     }
 
-    /// Every object's boundary loops, in the order of `objects`: tasks of consecutive objects
-    /// (`task_size`) build theirs in parallel, each in its own scratch, and the scratches are
+    /// Every object's boundary loops, in the order of `objects`: built in tasks (`in_tasks`) and
     /// appended in order (the loops, points and areas of one object after another, whatever the
     /// thread count).
     fn rebuild_boundaries(&mut self) {
         let (prims, seeds, axes, n, objects) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
-        let per = task_size(objects.len(), self.threads);
-        let tasks = objects.len().div_ceil(per);
-        if tasks <= 1 {
-            self.boundaries.rebuild(prims, seeds, n, axes, objects.iter().map(|o| (o.id, &o.bodies[..])));
-            return;
-        }
-        if self.area_tasks.len() < tasks {
-            self.area_tasks.resize_with(tasks, Default::default);
-        }
-        let scratch = &mut self.area_tasks[..tasks];
-        self.pool.install(|| {
-            objects.par_chunks(per).zip(scratch.par_iter_mut()).for_each(|(objects, b)| b.rebuild(prims, seeds, n, axes, objects.iter().map(|o| (o.id, &o.bodies[..]))));
+        let built = in_tasks(&self.pool, self.threads, objects.len(), &mut self.boundary_tasks, |range, b| {
+            b.rebuild(prims, seeds, n, axes, objects[range].iter().map(|o| (o.id, &o.bodies[..])));
         });
         self.boundaries.points.clear();
         self.boundaries.loops.clear();
-        for b in &self.area_tasks[..tasks] {
+        for b in built {
             self.boundaries.append(b);
         }
     }
@@ -1181,32 +1143,21 @@ impl World {
 
     /// The contact pieces' couplings for the implicit solve, primitive after primitive (their
     /// stiffness and damping as `contact_forces` left them; members that are bulges stand for
-    /// their parents, which carry them). Tasks of consecutive primitives (`task_size`) make
-    /// theirs in parallel, each in its own buffer, and the buffers are appended in order: the
-    /// couplings of one primitive after another, whatever the thread count.
+    /// their parents, which carry them). Made in tasks (`in_tasks`), one buffer each, appended in
+    /// order: the couplings of one primitive after another, whatever the thread count.
     fn couple_pieces(&mut self, couplings: &mut Couplings) {
-        let per = task_size(self.bodies, self.threads);
-        let tasks = self.bodies.div_ceil(per);
-        if self.coupling_tasks.len() < tasks {
-            self.coupling_tasks.resize_with(tasks, Default::default);
-        }
-        let (prims, outs, buffers) = (&self.prims, &self.outs, &mut self.coupling_tasks[..tasks]);
-        let make = |c: usize, outs: &[PrimOut], buffer: &mut Couplings| {
+        let (prims, outs) = (&self.prims, &self.outs);
+        let made = in_tasks(&self.pool, self.threads, self.bodies, &mut self.coupling_tasks, |range, buffer| {
             buffer.clear();
-            for (k, o) in outs.iter().enumerate() {
-                for p in &o.contacts.pieces {
-                    let members = o.contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (prims.body_of(j as usize) as u32, fj / p.field));
+            for i in range {
+                for p in &outs[i].contacts.pieces {
+                    let members = outs[i].contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (prims.body_of(j as usize) as u32, fj / p.field));
                     let members = if let Touching::Object(_) = p.with { Some(members) } else { None };
-                    buffer.push(c * per + k, p.normal, p.kappa, p.delta, members.into_iter().flatten());
+                    buffer.push(i, p.normal, p.kappa, p.delta, members.into_iter().flatten());
                 }
             }
-        };
-        match buffers {
-            [] => {}
-            [one] => make(0, outs, one),
-            _ => self.pool.install(|| outs.par_chunks(per).zip(buffers.par_iter_mut()).enumerate().for_each(|(c, (outs, buffer))| make(c, outs, buffer))),
-        }
-        for buffer in &self.coupling_tasks[..tasks] {
+        });
+        for buffer in made {
             couplings.append(buffer);
         }
     }
@@ -1384,8 +1335,8 @@ pub(crate) struct BulgeScratch {
     areas: Vec<f64>,
 }
 
-/// The items (primitives or objects) a task of the step's lighter parallel phases takes (the
-/// bulge update's sites and areas, the contact pieces' couplings, the frame's boundaries): about
+/// The items (primitives or objects) a task of `in_tasks` takes (the bulge update's sites and
+/// areas, the contact pieces' couplings, the frame's boundaries): about
 /// eight tasks a thread, of at least `MIN_PER_TASK` and at most 64 items; all of them (one task,
 /// on the calling thread) where fewer than two such tasks would come.
 fn task_size(len: usize, threads: usize) -> usize {
@@ -1393,6 +1344,25 @@ fn task_size(len: usize, threads: usize) -> usize {
         return len.max(1);
     }
     len.div_ceil(8 * threads).clamp(MIN_PER_TASK, 64)
+}
+
+/// Runs `job` over the items `0..len` in tasks of consecutive items (`task_size`), each with its
+/// own scratch from `scratch` (grown as needed and kept, so the steady step does not allocate):
+/// in parallel on `pool`, or on the calling thread where there is one task. Returns the tasks'
+/// scratches in the order of their items, for the caller to read or append.
+fn in_tasks<'s, S: Send + Default>(pool: &rayon::ThreadPool, threads: usize, len: usize, scratch: &'s mut Vec<S>, job: impl Fn(std::ops::Range<usize>, &mut S) + Sync) -> &'s [S] {
+    let per = task_size(len, threads);
+    let tasks = len.div_ceil(per);
+    if scratch.len() < tasks {
+        scratch.resize_with(tasks, Default::default);
+    }
+    let scratch = &mut scratch[..tasks];
+    match scratch {
+        [] => {}
+        [one] => job(0..len, one),
+        _ => pool.install(|| scratch.par_iter_mut().enumerate().for_each(|(c, s)| job(c * per..((c + 1) * per).min(len), s))),
+    }
+    scratch
 }
 
 /// One task's sites and `find_sites`' scratch.

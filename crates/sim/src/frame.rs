@@ -67,7 +67,8 @@ pub struct StepMetrics {
     pub field_evals: u64,
     /// Seed migrations over the whole step (seeds x substeps, less the kept ones).
     pub seed_migrations: u64,
-    /// Seeds that kept a rigid root in a substep instead of migrating (see `migrate`).
+    /// Seed updates that kept the seed's root instead of migrating it: a rigid root in a substep
+    /// (see `migrate`), or in a pass of the bulge update a root that no changed bulge reaches.
     pub seeds_kept: u64,
     /// Rebuilds of the neighbour lists over the whole step (the others reused them; see
     /// `grid::Neighbours`).

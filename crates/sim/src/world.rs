@@ -68,7 +68,7 @@ use crate::contact::Touching;
 use crate::migrate::{contact_output, migrate_primitive, Ctx, Pass, PrimOut};
 use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
-use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, CORRECTION_RELAX, MAX_CORRECTIONS, MAX_STRENGTH};
+use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
 use crate::scene_file::{validate, SceneError};
 use crate::sector::Sectors;
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
@@ -779,7 +779,7 @@ impl World {
     }
 
     fn bulge_update(&mut self, track: f64, m: &mut StepMetrics, scratch: &mut BulgeScratch) {
-        let BulgeScratch { objects: per_object, last, best, measured, areas } = scratch;
+        let BulgeScratch { objects: per_object, last, measured, areas } = scratch;
         per_object.clear();
         let t = Instant::now();
         let n = self.n_seeds;
@@ -900,65 +900,39 @@ impl World {
             return;
         }
         // correction passes: a safeguarded Newton (secant once two measurements exist) on each
-        // object's gain, backtracking half-way when a pass made the error worse. An object within
-        // tolerance keeps its gain, and a pass re-migrates only the seeds that a bulge whose
-        // strength changed reaches (session 4 re-ran every seed near any bulge, and re-set gains
-        // that had not changed: three passes a step in `funnel-36-high` where one is needed)
+        // object's gain (`Controller::correct`) from the areas measured after the last pass. An
+        // object within tolerance keeps its gain, and a pass re-migrates only the seeds that a
+        // bulge whose strength changed reaches (session 4 re-ran every seed near any bulge, and
+        // re-set gains that had not changed: three passes a step in `funnel-36-high` where one
+        // is needed). The last pass's gains stand, and the areas measured after it only teach
+        // the sensitivities: until session 16 one more pass went back to each object's best
+        // measured gain, unmeasured, and in a pile that gain had been measured against the
+        // neighbours' earlier bulges (`rain-1000`'s landing, 10 steps: 461 object-steps over 1%
+        // off after the update, against 245 keeping the last pass's gains)
         last.clear();
         last.resize(per_object.len(), None);
-        best.clear();
-        best.resize(per_object.len(), (f64::INFINITY, 0.0));
         for pass in 0..=MAX_CORRECTIONS {
             let t = Instant::now();
-            let mut changed = false;
-            self.bulge_changed.clear();
-            self.bulge_changed.resize(self.prims.len() - self.bodies, false);
             // every corrected object's area, in parallel
             measured.clear();
             measured.extend(per_object.iter().map(|ob| ob.index.filter(|_| ob.loss > 0.0)));
             self.object_areas(measured, areas);
+            let mut changed = false;
+            self.bulge_changed.clear();
+            self.bulge_changed.resize(self.prims.len() - self.bodies, false);
             for (idx, ob) in per_object.iter().enumerate() {
                 let ObjectBulges { object: obj, first, end, loss, area0, goal, .. } = *ob;
                 if loss <= 0.0 {
                     continue;
                 }
-                let area = areas[idx];
                 let target = area0 + fc * (goal - area0);
-                let err = (area - target).abs();
                 let c = self.controllers.get_mut(obj).expect("inserted above");
-                let g = c.gain;
-                if err < best[idx].0 {
-                    best[idx] = (err, g);
-                }
-                let worse = last[idx].is_some_and(|(_, a_prev): (f64, f64)| err > (a_prev - target).abs());
-                if err <= v.tolerance * goal {
-                    if let Some((g_prev, a_prev)) = last[idx].filter(|_| !worse) {
-                        c.learn(g_prev, a_prev, g, area, loss);
-                    }
+                if pass == MAX_CORRECTIONS {
+                    c.observe(&mut last[idx], areas[idx], target, loss);
                     continue;
                 }
-                let g1 = match last[idx] {
-                    Some((g_prev, _)) if worse => {
-                        // back half-way toward the better gain; it stays the reference in `last`
-                        c.gain = g_prev;
-                        0.5 * (g_prev + g)
-                    }
-                    Some((g_prev, a_prev)) => {
-                        c.learn(g_prev, a_prev, g, area, loss);
-                        last[idx] = Some((g, area));
-                        c.next_gain(area, target, loss)
-                    }
-                    None => {
-                        last[idx] = Some((g, area));
-                        c.next_gain(area, target, loss)
-                    }
-                };
-                // in the passes after the first, a step toward the new gain goes CORRECTION_RELAX
-                // of the way: two pressed objects that raise their gains together each see the other's
-                // push as their own shortfall, and full steps overshoot
-                let g1 = if pass > 0 && !worse { g + CORRECTION_RELAX * (g1 - g) } else { g1 };
-                let g1 = if pass == MAX_CORRECTIONS { best[idx].1 } else { g1 };
-                c.gain = g1;
+                let g = c.gain;
+                let g1 = c.correct(&mut last[idx], areas[idx], target, loss, v.tolerance * goal);
                 if g1 != g {
                     self.set_gain(first, end, fp, g1);
                     self.bulge_changed[first - self.bodies..end - self.bodies].fill(true);
@@ -1326,10 +1300,8 @@ struct ObjectBulges {
 #[derive(Debug, Default)]
 pub(crate) struct BulgeScratch {
     objects: Vec<ObjectBulges>,
-    /// `(gain, area)` last measured, per object.
+    /// `(gain, area)` last measured, per object (see `Controller::correct`).
     last: Vec<Option<(f64, f64)>>,
-    /// `(|error|, gain)` best measured, per object.
-    best: Vec<(f64, f64)>,
     /// The objects (`World::objects` indices) whose areas a pass measures, and their areas.
     measured: Vec<Option<usize>>,
     areas: Vec<f64>,

@@ -125,10 +125,14 @@ fn keeping_rigid_roots_moves_no_seed() {
         let (mut a, mut b) = twins(&s, 300);
         assert_eq!(a.state_hash(), b.state_hash());
         b.set_solver(SolverParams { keep_rigid_roots: false, ..s.solver });
-        let kept = a.step().seeds_kept;
-        assert_eq!(b.step().seeds_kept, 0);
+        let (kept, kept_b) = (a.step().seeds_kept, b.step().seeds_kept);
+        // b keeps no rigid root; in `controlled` mode a bulge update's passes still keep the
+        // seeds that no changed bulge reaches
+        if mode == VolumeMode::Off {
+            assert_eq!(kept_b, 0);
+        }
         let total = a.frame().metrics.seed_migrations + kept;
-        assert!(kept as f64 > 0.2 * total as f64, "{mode:?}: {kept} of {total} seed updates kept");
+        assert!(kept.saturating_sub(kept_b) as f64 > 0.2 * total as f64, "{mode:?}: {kept} of {total} seed updates kept, {kept_b} without rigid roots");
         let (fa, fb) = (a.frame(), b.frame());
         let mut worst: f64 = 0.0;
         for i in 0..fa.bodies {
@@ -149,7 +153,7 @@ fn keeping_rigid_roots_moves_no_seed() {
                 }
             }
         }
-        println!("{mode:?}: {kept} of {total} seed updates kept ({facing} facing a wall), largest difference {worst:.2e} R");
+        println!("{mode:?}: {kept} of {total} seed updates kept ({facing} facing a wall; {kept_b} without rigid roots), largest difference {worst:.2e} R");
         assert!(worst <= 1e-5, "{mode:?}: {worst:.2e} R");
         // (with bulges the step's last substep is the bulge update, whose passes migrate)
         if mode == VolumeMode::Off {
@@ -225,7 +229,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0xe26d5dcd1a7d97f0;
+const RAIN_250_PINNED: u64 = 0x246ab0f7bb85a0f6;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -295,9 +299,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x50217a24834be8f6),
+    ("funnel-36-high", VolumeMode::Controlled, 0xe05dc0d7eca232cb),
     ("funnel-36-high", VolumeMode::Paper, 0xb2c6342739531bff),
-    ("clay", VolumeMode::Controlled, 0x35315b7b1fe6a989),
+    ("clay", VolumeMode::Controlled, 0x7ef1c1362178e6f4),
 ];
 
 const PINNED: &[(&str, u64)] = &[

@@ -270,28 +270,37 @@ fn an_object_over_its_goal_gets_no_bulges() {
 /// Blobs sliding on the frictionless floor approach nothing, and hold their bulges while they
 /// slide (the gate reads the approach along the line between two primitives, not their
 /// relative speed: until session 13 `funnel-4-high` held 1 of these 660 steps; 134 in session
-/// 13, 430 since session 14's hold speed).
+/// 13, 430 since session 14's hold speed, 612 with session 16's controller).
 #[test]
 fn blobs_sliding_on_the_floor_hold_their_bulges() {
     let mut s = isoblob_sim::embedded::resolve("funnel-4-high").unwrap();
     s.volume.mode = VolumeMode::Controlled;
     let mut w = world(&s);
-    let (mut held, mut sliding, mut worst) = (0, 0, 0.0f64);
+    let (mut held, mut sliding, mut slid, mut worst) = (0, 0, 0, 0.0f64);
     for step in 0..900 {
         let m = *w.step();
-        if step < 240 || !m.bulges_held {
+        if step < 240 {
+            continue;
+        }
+        let f = w.frame();
+        // the fastest object, in radii of influence a second (each is one blob)
+        let fastest = f.objects.iter().map(|o| o.velocity.length() / f.primitives.radius[o.bodies[0] as usize]).fold(0.0, f64::max);
+        let fast = fastest > isoblob_sim::world::HOLD_SPEED;
+        slid += fast as u32;
+        if !m.bulges_held {
             continue;
         }
         held += 1;
         worst = worst.max(m.area_error_max);
-        let f = w.frame();
-        // the fastest object, in radii of influence a second (each is one blob)
-        let fastest = f.objects.iter().map(|o| o.velocity.length() / f.primitives.radius[o.bodies[0] as usize]).fold(0.0, f64::max);
-        sliding += (fastest > isoblob_sim::world::HOLD_SPEED) as u32;
+        sliding += fast as u32;
     }
+    println!("{held} held, {sliding} of them with a blob sliding; {slid} steps with one");
     assert!(held >= 300, "{held} of 660 steps held");
-    // a gate on the relative speed would hold none of these (114 in session 14)
-    assert!(sliding >= 80, "held steps with a blob sliding faster than the hold speed: {sliding} of {held}");
+    // a gate on the relative speed would hold none of these: most steps with a blob sliding
+    // faster than the hold speed hold (114 held in session 14; 77 of 121 in session 16, whose
+    // controller settles the landing closer to the goals and holds 612 steps in all)
+    assert!(slid >= 60, "steps with a blob sliding faster than the hold speed: {slid}");
+    assert!(2 * sliding >= slid, "held steps with a blob sliding faster than the hold speed: {sliding} of {slid} ({held} held in all)");
     assert!(worst <= 0.005, "area_error_max in held steps {worst}");
 }
 

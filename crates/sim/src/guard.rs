@@ -7,6 +7,7 @@
 
 
 use glam::DVec2;
+use rayon::prelude::*;
 
 use crate::state::{Primitives, Seed};
 use crate::volume::Controllers;
@@ -17,6 +18,11 @@ pub const MAX_SPEED: f64 = 1e7;
 
 /// Retries with more substeps before giving up on a step.
 pub const MAX_RETRIES: u32 = 3;
+
+/// Least primitives a job of the guard's scan takes, and seeds a job of its copies: a small
+/// scene's run as one job on the calling thread.
+const PRIMS_PER_JOB: usize = 256;
+const SEEDS_PER_JOB: usize = 4096;
 
 /// Why a step was rolled back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,7 +68,7 @@ pub(crate) struct Snapshot {
 impl World {
     pub(crate) fn take_snapshot(&self, s: &mut Snapshot) {
         s.prims.clone_from(&self.prims);
-        s.seeds.clone_from(&self.seeds);
+        copy_seeds(&mut s.seeds, &self.seeds);
         s.loads.clear();
         s.loads.extend(self.outs.iter().map(|o| o.load));
         s.core_rate.clone_from(&self.core_rate);
@@ -72,7 +78,7 @@ impl World {
 
     pub(crate) fn restore_snapshot(&mut self, s: &Snapshot) {
         self.prims.clone_from(&s.prims);
-        self.seeds.clone_from(&s.seeds);
+        copy_seeds(&mut self.seeds, &s.seeds);
         for (o, &l) in self.outs.iter_mut().zip(&s.loads) {
             o.load = l;
         }
@@ -82,30 +88,27 @@ impl World {
     }
 
     /// The first primitive that is non-finite (centre, velocity or a seed), faster than
-    /// `MAX_SPEED`, or, with box walls, outside the box.
+    /// `MAX_SPEED`, or, with box walls, outside the box. Scanned in parallel on the current rayon
+    /// pool (`find_first`: the same primitive as a scan in order; a rain of 4,000 blobs has
+    /// 240,000 seeds, and the scan in one thread took 0.9 ms of its 30 ms falling step).
     pub(crate) fn fault(&self) -> Option<(usize, GuardCause)> {
         let n = self.n_seeds;
-        for i in 0..self.prims.len() {
-            let finite = self.prims.pos[i].is_finite()
+        let finite = |i: usize| {
+            self.prims.pos[i].is_finite()
                 && self.prims.vel[i].is_finite()
                 && self.prims.strength[i].is_finite()
-                && (i >= self.bodies || self.seeds[i * n..(i + 1) * n].iter().all(|s| s.t.is_finite() && s.c.is_finite()));
-            if !finite {
-                return Some((i, GuardCause::NonFinite));
-            }
-            if self.prims.vel[i].length() > MAX_SPEED {
-                return Some((i, GuardCause::Runaway));
-            }
+                && (i >= self.bodies || self.seeds[i * n..(i + 1) * n].iter().all(|s| s.t.is_finite() && s.c.is_finite()))
+        };
+        let runaway = |i: usize| self.prims.vel[i].length() > MAX_SPEED;
+        if let Some(i) = (0..self.prims.len()).into_par_iter().with_min_len(PRIMS_PER_JOB).find_first(|&i| !finite(i) || runaway(i)) {
+            return Some((i, if finite(i) { GuardCause::Runaway } else { GuardCause::NonFinite }));
         }
-        if let Some(w) = self.obstacles.walls {
-            for i in 0..self.bodies {
-                let p = self.prims.pos[i];
-                if p.x < 0.0 || p.y < 0.0 || p.x > w.x || p.y > w.y {
-                    return Some((i, GuardCause::Escaped));
-                }
-            }
-        }
-        None
+        let w = self.obstacles.walls?;
+        let outside = |i: usize| {
+            let p = self.prims.pos[i];
+            p.x < 0.0 || p.y < 0.0 || p.x > w.x || p.y > w.y
+        };
+        (0..self.bodies).into_par_iter().with_min_len(PRIMS_PER_JOB).find_first(|&i| outside(i)).map(|i| (i, GuardCause::Escaped))
     }
 
     /// Stops a primitive after the guard gave up on it.
@@ -113,4 +116,14 @@ impl World {
         let i = self.prims.body_of(i);
         self.prims.vel[i] = DVec2::ZERO;
     }
+}
+
+/// `dst` becomes a copy of `src`, copied in parallel chunks on the current rayon pool (a rain of
+/// 4,000 blobs has 240,000 seeds, 13 MB: copied in one thread, 1.5 ms of its 30 ms falling
+/// step).
+fn copy_seeds(dst: &mut Vec<Seed>, src: &[Seed]) {
+    let keep = dst.len().min(src.len());
+    dst.truncate(keep);
+    dst.extend_from_slice(&src[keep..]);
+    dst[..keep].par_chunks_mut(SEEDS_PER_JOB).zip(src[..keep].par_chunks(SEEDS_PER_JOB)).for_each(|(d, s)| d.copy_from_slice(s));
 }

@@ -447,6 +447,12 @@ impl World {
     /// one surface update (with the bulge update when volume preservation is on). Used by
     /// experiments that prescribe positions.
     pub fn relax(&mut self) -> &StepMetrics {
+        let pool = self.pool.clone();
+        pool.install(|| self.relax_in_pool());
+        &self.metrics
+    }
+
+    fn relax_in_pool(&mut self) {
         let start = Instant::now();
         let mut m = StepMetrics { step: self.step, ..Default::default() };
         self.advance_fades();
@@ -455,7 +461,6 @@ impl World {
         self.contact_forces();
         self.finish_step(&mut m, start);
         self.metrics = m;
-        &self.metrics
     }
 
     /// Switches volume preservation; the bulges of the old mode fade out and those of the new
@@ -1238,7 +1243,9 @@ impl World {
         self.controllers.retain(|id| objects.binary_search_by_key(&id, |o| o.id).is_ok());
         m.bulges = self.prims.len() - self.bodies;
         m.area_error_max = self.objects.iter().filter(|o| o.rest_area > 0.0).map(|o| (o.area / o.rest_area - 1.0).abs()).fold(0.0, f64::max);
-        m.squashed_seeds = self.seeds.iter().filter(|s| s.squashed()).count();
+        // counted in parallel: a rain of 4,000 blobs has 240,000 seeds, and the count in one
+        // thread took 0.9 ms of its 30 ms falling step
+        m.squashed_seeds = self.seeds.par_chunks(4096).map(|c| c.iter().filter(|s| s.squashed()).count()).sum();
         m.objects = self.objects.len();
         m.contacts = self.contacts.len();
         m.evals_per_seed_mean = if m.seed_migrations > 0 { m.field_evals as f64 / m.seed_migrations as f64 } else { 0.0 };

@@ -114,3 +114,24 @@ fn the_step_guard_rolls_back_a_step_that_blows_up() {
     assert!(!w.set_motion(0, DVec2::ZERO, DVec2::new(f64::INFINITY, 0.0)));
     assert!(w.is_finite());
 }
+
+/// The guard names the first offending primitive in index order whatever the thread count: its
+/// scan runs in parallel jobs of at least 256 primitives (`guard::fault`), and here the two
+/// runaways lie in different jobs.
+#[test]
+fn the_guard_names_the_first_runaway_on_any_thread_count() {
+    let primitives = (0..600).map(|k| PrimitiveSpec { pos: (20.0 + 22.0 * (k % 30) as f64, 20.0 + 30.0 * (k / 30) as f64), vel: (0.0, 0.0), radius: 8.0, material: None }).collect();
+    // no walls: one would stop them
+    let s = Scene { name: "runaways".into(), gravity: (0.0, 0.0), obstacles: vec![], primitives, ..Scene::default() };
+    for threads in [1, 2] {
+        let mut w = World::new(&s, WorldOptions { threads, seeds: None }).unwrap();
+        w.step();
+        // the later one faster: a scan that took whichever it met first could name either
+        assert!(w.set_motion(500, DVec2::new(350.0, 400.0), DVec2::new(0.0, 3e7)));
+        assert!(w.set_motion(300, DVec2::new(250.0, 350.0), DVec2::new(2e7, 0.0)));
+        let m = *w.step();
+        let e = m.guard.expect("the guard caught the runaways");
+        assert_eq!((e.primitive, e.cause), (300, isoblob_sim::guard::GuardCause::Runaway), "{threads} threads: {e:?}");
+        assert!(w.is_finite());
+    }
+}

@@ -75,6 +75,9 @@ fn legend_corner(p: &Panel) -> SeriesLabelPosition {
     best.1
 }
 
+/// Series of at most this many points get a marker at each point.
+const MARKED_POINTS: usize = 32;
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, p: &Panel) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, ("sans-serif", 20))
@@ -102,6 +105,11 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
                 .draw_series(LineSeries::new(s.points.iter().copied(), style))?
                 .label(s.label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+        }
+        // a short series (a sweep of a few settings, or a single point, which a line alone
+        // does not draw) marks its points
+        if s.points.len() <= MARKED_POINTS {
+            chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
         }
     }
     chart

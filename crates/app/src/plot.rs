@@ -107,8 +107,8 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
         }
         // a short series (a sweep of a few settings, or a single point, which a line alone
-        // does not draw) marks its points
-        if s.points.len() <= MARKED_POINTS {
+        // does not draw) marks its points; a dashed reference line does not
+        if !s.dashed && s.points.len() <= MARKED_POINTS {
             chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
         }
     }

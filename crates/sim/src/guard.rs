@@ -60,6 +60,7 @@ pub(crate) struct Snapshot {
     prims: Primitives,
     seeds: Vec<Seed>,
     loads: Vec<f64>,
+    squashed: Vec<u32>,
     core_rate: Vec<f64>,
     controllers: Controllers,
     next_object: u32,
@@ -71,6 +72,8 @@ impl World {
         copy_seeds(&mut s.seeds, &self.seeds);
         s.loads.clear();
         s.loads.extend(self.outs.iter().map(|o| o.load));
+        s.squashed.clear();
+        s.squashed.extend(self.outs.iter().map(|o| o.squashed));
         s.core_rate.clone_from(&self.core_rate);
         s.controllers.clone_from(&self.controllers);
         s.next_object = self.next_object;
@@ -79,8 +82,9 @@ impl World {
     pub(crate) fn restore_snapshot(&mut self, s: &Snapshot) {
         self.prims.clone_from(&s.prims);
         copy_seeds(&mut self.seeds, &s.seeds);
-        for (o, &l) in self.outs.iter_mut().zip(&s.loads) {
+        for ((o, &l), &q) in self.outs.iter_mut().zip(&s.loads).zip(&s.squashed) {
             o.load = l;
+            o.squashed = q;
         }
         self.core_rate.clone_from(&s.core_rate);
         self.controllers.clone_from(&s.controllers);

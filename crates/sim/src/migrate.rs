@@ -37,6 +37,9 @@ pub struct PrimOut {
     pub max_evals: u32,
     /// Seeds that kept their rigid root.
     pub kept: u32,
+    /// Its seeds flagged squashed, as its last migration left them (every step migrates every
+    /// body primitive at least once, and the guard's snapshot keeps the counts with the seeds).
+    pub squashed: u32,
     /// Whether the last migration left the contact pieces to `contact_output`.
     pub pieces_due: bool,
     near: Vec<u16>,
@@ -323,6 +326,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         }
     }
     out.pieces_due = !ctx.pieces && !alone;
+    out.squashed = seeds.iter().filter(|s| s.squashed()).count() as u32;
     out.load = load.largest();
     out.edges.sort_unstable();
     out.edges.dedup();

@@ -281,7 +281,7 @@ impl World {
             field: "threads".into(),
             msg: format!("cannot start {threads} worker threads: {e}"),
         })?;
-        let w = World {
+        let mut w = World {
             obstacles: Obstacles::from_specs(&scene.obstacles, size),
             gravity: DVec2::new(scene.gravity.0, scene.gravity.1),
             dt: scene.dt,
@@ -341,6 +341,11 @@ impl World {
             snapshot: Snapshot::default(),
             scene,
         };
+        // the seeds' squashed counts, as a migration would leave them (a loaded state's frame
+        // reads them before any step)
+        for (o, seeds) in w.outs.iter_mut().zip(w.seeds.chunks(n_seeds)) {
+            o.squashed = seeds.iter().filter(|s| s.squashed()).count() as u32;
+        }
         Ok(w)
     }
 
@@ -793,10 +798,12 @@ impl World {
         // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
         let merge = self.fade_paper <= 0.0;
         // found in tasks, appended in order (the sort below orders them by a unique key anyway)
-        let (prims, seeds) = (&self.prims, &self.seeds);
+        let (prims, seeds, outs) = (&self.prims, &self.seeds, &self.outs);
         let found = in_tasks(&self.pool, self.threads, self.bodies, &mut self.site_tasks, |range, (sites, scratch)| {
             sites.clear();
-            for i in range {
+            // a primitive without a squashed seed has no site: its seeds stay unread (the
+            // bulge-free pass counted them; in a falling rain most blobs touch nothing)
+            for i in range.filter(|&i| outs[i].squashed > 0) {
                 find_sites(i as u32, &seeds[i * n..(i + 1) * n], 0.5 * prims.radius[i], merge, sites, scratch);
             }
         });
@@ -1243,9 +1250,9 @@ impl World {
         self.controllers.retain(|id| objects.binary_search_by_key(&id, |o| o.id).is_ok());
         m.bulges = self.prims.len() - self.bodies;
         m.area_error_max = self.objects.iter().filter(|o| o.rest_area > 0.0).map(|o| (o.area / o.rest_area - 1.0).abs()).fold(0.0, f64::max);
-        // counted in parallel: a rain of 4,000 blobs has 240,000 seeds, and the count in one
-        // thread took 0.9 ms of its 30 ms falling step
-        m.squashed_seeds = self.seeds.par_chunks(4096).map(|c| c.iter().filter(|s| s.squashed()).count()).sum();
+        // each primitive's migration counts its own (a pass over all 240,000 seeds of a rain of
+        // 4,000 blobs took 0.9 ms of its 30 ms falling step)
+        m.squashed_seeds = self.outs.iter().map(|o| o.squashed as usize).sum();
         m.objects = self.objects.len();
         m.contacts = self.contacts.len();
         m.evals_per_seed_mean = if m.seed_migrations > 0 { m.field_evals as f64 / m.seed_migrations as f64 } else { 0.0 };

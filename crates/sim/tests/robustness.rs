@@ -117,21 +117,31 @@ fn the_step_guard_rolls_back_a_step_that_blows_up() {
 
 /// The guard names the first offending primitive in index order whatever the thread count: its
 /// scan runs in parallel jobs of at least 256 primitives (`guard::fault`), and here the two
-/// runaways lie in different jobs.
+/// runaways lie in different jobs. The step it gives up on leaves the squashed-seed count of the
+/// state it went back to (each primitive's migration counts its own; the snapshot keeps them).
 #[test]
 fn the_guard_names_the_first_runaway_on_any_thread_count() {
-    let primitives = (0..600).map(|k| PrimitiveSpec { pos: (20.0 + 22.0 * (k % 30) as f64, 20.0 + 30.0 * (k / 30) as f64), vel: (0.0, 0.0), radius: 8.0, material: None }).collect();
-    // no walls: one would stop them
-    let s = Scene { name: "runaways".into(), gravity: (0.0, 0.0), obstacles: vec![], primitives, ..Scene::default() };
+    let mut primitives: Vec<PrimitiveSpec> = (0..600).map(|k| PrimitiveSpec { pos: (20.0 + 22.0 * (k % 30) as f64, 20.0 + 30.0 * (k / 30) as f64), vel: (0.0, 0.0), radius: 8.0, material: None }).collect();
+    // 300 and 301 pressed together, away from the rest: squashed seeds before the step
+    primitives[300] = PrimitiveSpec { pos: (200.0, 800.0), radius: 40.0, vel: (0.0, 0.0), material: None };
+    primitives[301] = PrimitiveSpec { pos: (235.0, 800.0), radius: 40.0, vel: (0.0, 0.0), material: None };
+    // no walls: one would stop them; nothing blends, so that pressed primitives squash
+    let materials = vec![Material { blend_self: Blend::Never, ..Material::default_water() }];
+    let s = Scene { name: "runaways".into(), size: (700.0, 900.0), gravity: (0.0, 0.0), obstacles: vec![], materials, primitives, ..Scene::default() };
     for threads in [1, 2] {
         let mut w = World::new(&s, WorldOptions { threads, seeds: None }).unwrap();
-        w.step();
+        let before = w.frame().metrics.squashed_seeds;
+        assert!(before > 0);
         // the later one faster: a scan that took whichever it met first could name either
         assert!(w.set_motion(500, DVec2::new(350.0, 400.0), DVec2::new(0.0, 3e7)));
-        assert!(w.set_motion(300, DVec2::new(250.0, 350.0), DVec2::new(2e7, 0.0)));
+        let at = w.frame().primitives.pos[300];
+        assert!(w.set_motion(300, at, DVec2::new(2e7, 0.0)));
         let m = *w.step();
         let e = m.guard.expect("the guard caught the runaways");
         assert_eq!((e.primitive, e.cause), (300, isoblob_sim::guard::GuardCause::Runaway), "{threads} threads: {e:?}");
         assert!(w.is_finite());
+        // the step was undone, its counts too (300 flew off 301 in the undone attempt)
+        assert_eq!(m.squashed_seeds, w.frame().seeds.iter().filter(|s| s.squashed()).count());
+        assert_eq!(m.squashed_seeds, before);
     }
 }

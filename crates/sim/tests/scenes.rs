@@ -318,3 +318,29 @@ const PINNED: &[(&str, u64)] = &[
     ("funnel-36-medium", 0x01c1458097c4d42a),
     ("funnel-36-high", 0x2a3b89453e0674be),
 ];
+
+/// The frame's squashed-seed count, which each primitive's migration now counts for its own
+/// seeds, is the count over the seeds: in the rain (tasks on 2 threads), in a resting pile with
+/// volume preservation (held steps, bulge updates), and in a world made from a saved state
+/// before its first step.
+#[test]
+fn the_squashed_count_is_the_seeds_count() {
+    let count = |f: &isoblob_sim::Frame| f.seeds.iter().filter(|s| s.squashed()).count();
+    let mut rain = World::new(&isoblob_sim::embedded::embedded("rain-250").unwrap().unwrap(), WorldOptions { threads: 2, seeds: None }).unwrap();
+    let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
+    s.volume.mode = VolumeMode::Controlled;
+    let mut pile = world(&s);
+    let (mut squashed, mut held) = (0, 0);
+    for step in 0..400 {
+        for w in [&mut rain, &mut pile] {
+            let m = *w.step();
+            assert_eq!(m.squashed_seeds, count(&w.frame()), "step {step}");
+            squashed += m.squashed_seeds;
+            held += m.bulges_held as u32;
+        }
+    }
+    assert!(squashed > 10_000 && held > 20, "{squashed} squashed seed-steps, {held} held steps");
+    let loaded = World::from_state(&pile.save_state(), "saved", WorldOptions::default()).unwrap();
+    assert!(count(&loaded.frame()) > 100);
+    assert_eq!(loaded.frame().metrics.squashed_seeds, count(&loaded.frame()));
+}

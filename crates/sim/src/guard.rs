@@ -60,7 +60,7 @@ pub(crate) struct Snapshot {
     prims: Primitives,
     seeds: Vec<Seed>,
     loads: Vec<f64>,
-    squashed: Vec<u32>,
+    tally: Vec<(u32, bool)>,
     core_rate: Vec<f64>,
     controllers: Controllers,
     next_object: u32,
@@ -72,8 +72,8 @@ impl World {
         copy_seeds(&mut s.seeds, &self.seeds);
         s.loads.clear();
         s.loads.extend(self.outs.iter().map(|o| o.load));
-        s.squashed.clear();
-        s.squashed.extend(self.outs.iter().map(|o| o.squashed));
+        s.tally.clear();
+        s.tally.extend(self.outs.iter().map(|o| (o.squashed, o.finite)));
         s.core_rate.clone_from(&self.core_rate);
         s.controllers.clone_from(&self.controllers);
         s.next_object = self.next_object;
@@ -82,9 +82,9 @@ impl World {
     pub(crate) fn restore_snapshot(&mut self, s: &Snapshot) {
         self.prims.clone_from(&s.prims);
         copy_seeds(&mut self.seeds, &s.seeds);
-        for ((o, &l), &q) in self.outs.iter_mut().zip(&s.loads).zip(&s.squashed) {
+        for ((o, &l), &(q, f)) in self.outs.iter_mut().zip(&s.loads).zip(&s.tally) {
             o.load = l;
-            o.squashed = q;
+            (o.squashed, o.finite) = (q, f);
         }
         self.core_rate.clone_from(&s.core_rate);
         self.controllers.clone_from(&s.controllers);
@@ -93,16 +93,11 @@ impl World {
 
     /// The first primitive that is non-finite (centre, velocity or a seed), faster than
     /// `MAX_SPEED`, or, with box walls, outside the box. Scanned in parallel on the current rayon
-    /// pool (`find_first`: the same primitive as a scan in order; a rain of 4,000 blobs has
-    /// 240,000 seeds, and the scan in one thread took 0.9 ms of its 30 ms falling step).
+    /// pool (`find_first`: the same primitive as a scan in order). A body primitive's seeds are
+    /// judged by its last migration's `PrimOut::finite`: a scan of every seed read 13 MB in a
+    /// rain of 4,000 blobs, 0.9 ms of its 30 ms falling step.
     pub(crate) fn fault(&self) -> Option<(usize, GuardCause)> {
-        let n = self.n_seeds;
-        let finite = |i: usize| {
-            self.prims.pos[i].is_finite()
-                && self.prims.vel[i].is_finite()
-                && self.prims.strength[i].is_finite()
-                && (i >= self.bodies || self.seeds[i * n..(i + 1) * n].iter().all(|s| s.t.is_finite() && s.c.is_finite()))
-        };
+        let finite = |i: usize| self.prims.pos[i].is_finite() && self.prims.vel[i].is_finite() && self.prims.strength[i].is_finite() && (i >= self.bodies || self.outs[i].finite);
         let runaway = |i: usize| self.prims.vel[i].length() > MAX_SPEED;
         if let Some(i) = (0..self.prims.len()).into_par_iter().with_min_len(PRIMS_PER_JOB).find_first(|&i| !finite(i) || runaway(i)) {
             return Some((i, if finite(i) { GuardCause::Runaway } else { GuardCause::NonFinite }));

@@ -37,9 +37,11 @@ pub struct PrimOut {
     pub max_evals: u32,
     /// Seeds that kept their rigid root.
     pub kept: u32,
-    /// Its seeds flagged squashed, as its last migration left them (every step migrates every
-    /// body primitive at least once, and the guard's snapshot keeps the counts with the seeds).
+    /// Its seeds flagged squashed, and whether every seed's distance and contraction are finite,
+    /// as its last migration left them (every step migrates every body primitive at least once,
+    /// and the guard's snapshot keeps both with the seeds).
     pub squashed: u32,
+    pub finite: bool,
     /// Whether the last migration left the contact pieces to `contact_output`.
     pub pieces_due: bool,
     near: Vec<u16>,
@@ -326,12 +328,18 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         }
     }
     out.pieces_due = !ctx.pieces && !alone;
-    out.squashed = seeds.iter().filter(|s| s.squashed()).count() as u32;
+    (out.squashed, out.finite) = seed_tally(seeds);
     out.load = load.largest();
     out.edges.sort_unstable();
     out.edges.dedup();
     out.fuse.sort_unstable();
     out.fuse.dedup();
+}
+
+/// A primitive's seeds flagged squashed, and whether all their distances and contractions are
+/// finite (`PrimOut::squashed`, `PrimOut::finite`).
+pub fn seed_tally(seeds: &[Seed]) -> (u32, bool) {
+    (seeds.iter().filter(|s| s.squashed()).count() as u32, seeds.iter().all(|s| s.t.is_finite() && s.c.is_finite()))
 }
 
 /// The contact pieces of seed `seed` of body primitive `i` (axis `u`, the normal of the obstacle

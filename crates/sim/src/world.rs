@@ -341,10 +341,10 @@ impl World {
             snapshot: Snapshot::default(),
             scene,
         };
-        // the seeds' squashed counts, as a migration would leave them (a loaded state's frame
-        // reads them before any step)
+        // the seeds' squashed counts and finiteness, as a migration would leave them (a loaded
+        // state's frame reads them before any step)
         for (o, seeds) in w.outs.iter_mut().zip(w.seeds.chunks(n_seeds)) {
-            o.squashed = seeds.iter().filter(|s| s.squashed()).count() as u32;
+            (o.squashed, o.finite) = crate::migrate::seed_tally(seeds);
         }
         Ok(w)
     }

@@ -920,7 +920,7 @@ impl World {
         // the sensitivities: until session 16 one more pass went back to each object's best
         // measured gain, unmeasured, and in a pile that gain had been measured against the
         // neighbours' earlier bulges (`rain-1000`'s landing, 10 steps: 461 object-steps over 1%
-        // off after the update, against 245 keeping the last pass's gains)
+        // off after the update, against 248 keeping the last pass's gains)
         last.clear();
         last.resize(per_object.len(), None);
         for pass in 0..=MAX_CORRECTIONS {

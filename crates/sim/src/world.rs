@@ -452,12 +452,6 @@ impl World {
     /// one surface update (with the bulge update when volume preservation is on). Used by
     /// experiments that prescribe positions.
     pub fn relax(&mut self) -> &StepMetrics {
-        let pool = self.pool.clone();
-        pool.install(|| self.relax_in_pool());
-        &self.metrics
-    }
-
-    fn relax_in_pool(&mut self) {
         let start = Instant::now();
         let mut m = StepMetrics { step: self.step, ..Default::default() };
         self.advance_fades();
@@ -466,6 +460,7 @@ impl World {
         self.contact_forces();
         self.finish_step(&mut m, start);
         self.metrics = m;
+        &self.metrics
     }
 
     /// Switches volume preservation; the bulges of the old mode fade out and those of the new

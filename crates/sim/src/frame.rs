@@ -107,8 +107,8 @@ pub struct SubstepBounds {
     /// `(h omega)^2 + 2 h gamma` within `DAMPED_BUDGET`, `gamma` the largest contact load and
     /// cohesion damping over mass.
     pub damping: u32,
-    /// The fastest primitive moves at most `solver.cfl` times the smallest half radius of
-    /// influence in a substep.
+    /// No primitive moves more than `solver.cfl` times its half radius of influence in a substep
+    /// relative to anything it can touch within the step (its closing speed).
     pub cfl: u32,
 }
 

@@ -105,7 +105,8 @@ pub struct SolverParams {
     pub tolerance: f64,
     /// Largest `omega h` a substep may take (symplectic Euler is stable below 2).
     pub omega_h: f64,
-    /// Largest distance a centre may travel in one substep, as a fraction of its visible radius.
+    /// Largest distance a centre may travel in one substep relative to anything it can touch, as
+    /// a fraction of its visible radius.
     pub cfl: f64,
     /// Most substeps in one step.
     pub max_substeps: u32,

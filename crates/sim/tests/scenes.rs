@@ -229,7 +229,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x246ab0f7bb85a0f6;
+const RAIN_250_PINNED: u64 = 0x0b72a3c9143dc176;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -299,8 +299,8 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0xe05dc0d7eca232cb),
-    ("funnel-36-high", VolumeMode::Paper, 0xb2c6342739531bff),
+    ("funnel-36-high", VolumeMode::Controlled, 0x0971ca6093783b49),
+    ("funnel-36-high", VolumeMode::Paper, 0x44070431c9fd3c1e),
     ("clay", VolumeMode::Controlled, 0x7ef1c1362178e6f4),
 ];
 
@@ -310,13 +310,13 @@ const PINNED: &[(&str, u64)] = &[
     ("clay", 0xdaed9c9c52ae3c54),
     ("funnel-4-low", 0x0c1751f0e673dbbd),
     ("funnel-4-medium", 0x54c3b71333fd8615),
-    ("funnel-4-high", 0xd7de25dc6c768269),
-    ("funnel-18-low", 0x56adb1d749f69fa8),
-    ("funnel-18-medium", 0xae7a65691946968d),
-    ("funnel-18-high", 0x9254e2e84a787678),
-    ("funnel-36-low", 0x3395384f68b57800),
-    ("funnel-36-medium", 0x01c1458097c4d42a),
-    ("funnel-36-high", 0x2a3b89453e0674be),
+    ("funnel-4-high", 0xaa96b2ebfb61f92c),
+    ("funnel-18-low", 0x2c5bb0e111bbe73d),
+    ("funnel-18-medium", 0x4ed64caf3ec3f13d),
+    ("funnel-18-high", 0x6c83f4a47b8c9124),
+    ("funnel-36-low", 0xb2e79a94645d3e03),
+    ("funnel-36-medium", 0x6da6135ad1bcf3b9),
+    ("funnel-36-high", 0x95a35a6bcc869ce1),
 ];
 
 /// The frame's squashed-seed count, which each primitive's migration now counts for its own

@@ -71,7 +71,8 @@ impl Boundaries {
         self.points.clear();
         self.loops.clear();
         self.add_object(prims, seeds, n, axes, 0, list);
-        self.loops.iter().map(|l| l.area).sum()
+        // from +0.0, as the frame's areas were summed from the loops until session 17
+        self.loops.iter().fold(0.0, |a, l| a + l.area)
     }
 
     /// Appends the loops of one object made of the body primitives `list`.

@@ -170,7 +170,13 @@ pub struct World {
     pub(crate) next_object: u32,
     pub(crate) objects: Vec<ObjectInfo>,
     pub(crate) contacts: Vec<Contact>,
-    pub(crate) boundaries: Boundaries,
+    /// The frame's boundary loops, built when a frame is first read after a step (`frame`): the
+    /// step itself needs only the objects' areas (`finish_step`), and a headless run (the bench,
+    /// the report) no outline points.
+    pub(crate) boundaries: std::sync::OnceLock<Boundaries>,
+    /// The last outline's buffers and `build_boundaries`' task buffers, kept for the next
+    /// build (behind a lock only because `frame` builds through `&self`).
+    pub(crate) boundary_scratch: std::sync::Mutex<(Boundaries, Vec<Boundaries>)>,
     pub(crate) metrics: StepMetrics,
     pub(crate) step: u64,
     pub(crate) time: f64,
@@ -210,8 +216,6 @@ pub struct World {
     pub(crate) coupling_tasks: Vec<Couplings>,
     /// `object_areas`' scratch and areas, one a task.
     pub(crate) area_tasks: Vec<(Boundaries, Vec<f64>)>,
-    /// `rebuild_boundaries`' loops, one a task.
-    pub(crate) boundary_tasks: Vec<Boundaries>,
     pub(crate) snapshot: Snapshot,
 }
 
@@ -316,7 +320,8 @@ impl World {
             uf: UnionFind::default(),
             objects: Vec::new(),
             contacts: Vec::new(),
-            boundaries: Boundaries::default(),
+            boundaries: std::sync::OnceLock::new(),
+            boundary_scratch: Default::default(),
             metrics: StepMetrics::default(),
             step: 0,
             time: 0.0,
@@ -341,7 +346,6 @@ impl World {
             contact_scratch: Vec::new(),
             area_scratch: Boundaries::default(),
             area_tasks: Vec::new(),
-            boundary_tasks: Vec::new(),
             coupling_tasks: Vec::new(),
             snapshot: Snapshot::default(),
             scene,
@@ -575,7 +579,7 @@ impl World {
             axes: &self.axes,
             objects: &self.objects,
             contacts: &self.contacts,
-            boundaries: &self.boundaries,
+            boundaries: self.boundaries.get_or_init(|| self.build_boundaries()),
             obstacles: &self.obstacles,
             materials: &self.materials,
             metrics: &self.metrics,
@@ -973,16 +977,35 @@ impl World {
 
     /// Every object's boundary loops, in the order of `objects`: built in tasks (`in_tasks`) and
     /// appended in order (the loops, points and areas of one object after another, whatever the
-    /// thread count).
-    fn rebuild_boundaries(&mut self) {
+    /// thread count), into the last outline's buffers.
+    fn build_boundaries(&self) -> Boundaries {
         let (prims, seeds, axes, n, objects) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
-        let built = in_tasks(&self.pool, self.threads, objects.len(), &mut self.boundary_tasks, |range, b| {
+        // a panic elsewhere while the lock was held left nothing half-built: the buffers are
+        // cleared before use
+        let mut scratch = self.boundary_scratch.lock().unwrap_or_else(|e| e.into_inner());
+        let (out, tasks) = &mut *scratch;
+        let built = in_tasks(&self.pool, self.threads, objects.len(), tasks, |range, b| {
             b.rebuild(prims, seeds, n, axes, objects[range].iter().map(|o| (o.id, &o.bodies[..])));
         });
-        self.boundaries.points.clear();
-        self.boundaries.loops.clear();
+        let mut outline = std::mem::take(out);
+        outline.points.clear();
+        outline.loops.clear();
         for b in built {
-            self.boundaries.append(b);
+            outline.append(b);
+        }
+        outline
+    }
+
+    /// Every object's area, the sum of its loops' (`Boundaries::object_area`, the loops
+    /// `build_boundaries` would make for it), measured in tasks (`in_tasks`).
+    fn measure_object_areas(&mut self) {
+        let (prims, seeds, axes, n, objects) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
+        let measured = in_tasks(&self.pool, self.threads, objects.len(), &mut self.area_tasks, |range, (b, areas)| {
+            areas.clear();
+            areas.extend(objects[range].iter().map(|o| b.object_area(prims, seeds, n, axes, &o.bodies)));
+        });
+        for (o, &area) in self.objects.iter_mut().zip(measured.iter().flat_map(|(_, areas)| areas)) {
+            o.area = area;
         }
     }
 
@@ -1200,20 +1223,11 @@ impl World {
     fn finish_step(&mut self, m: &mut StepMetrics, start: Instant) {
         self.rebuild_objects();
         let t = Instant::now();
-        self.rebuild_boundaries();
-        for o in &mut self.objects {
-            o.area = 0.0;
+        // the last outline's buffers wait for the next frame's
+        if let Some(outline) = self.boundaries.take() {
+            self.boundary_scratch.get_mut().unwrap_or_else(|e| e.into_inner()).0 = outline;
         }
-        // the loops come object by object, in the order of `objects`
-        let mut k = 0;
-        for l in &self.boundaries.loops {
-            while k < self.objects.len() && self.objects[k].id != l.object {
-                k += 1;
-            }
-            if k < self.objects.len() {
-                self.objects[k].area += l.area;
-            }
-        }
+        self.measure_object_areas();
         m.phase_ms.boundary += ms(t);
         // contacts of the last substep, per (object, what it touches): object by object (sorted
         // by id, each with its bodies in index order), each object's pieces sorted by what they

@@ -60,7 +60,7 @@ pub(crate) struct Snapshot {
     prims: Primitives,
     seeds: Vec<Seed>,
     loads: Vec<f64>,
-    tally: Vec<(u32, bool)>,
+    tally: Vec<(u32, bool, f64)>,
     core_rate: Vec<f64>,
     controllers: Controllers,
     next_object: u32,
@@ -73,7 +73,7 @@ impl World {
         s.loads.clear();
         s.loads.extend(self.outs.iter().map(|o| o.load));
         s.tally.clear();
-        s.tally.extend(self.outs.iter().map(|o| (o.squashed, o.finite)));
+        s.tally.extend(self.outs.iter().map(|o| (o.squashed, o.finite, o.fan_area)));
         s.core_rate.clone_from(&self.core_rate);
         s.controllers.clone_from(&self.controllers);
         s.next_object = self.next_object;
@@ -82,9 +82,9 @@ impl World {
     pub(crate) fn restore_snapshot(&mut self, s: &Snapshot) {
         self.prims.clone_from(&s.prims);
         copy_seeds(&mut self.seeds, &s.seeds);
-        for ((o, &l), &(q, f)) in self.outs.iter_mut().zip(&s.loads).zip(&s.tally) {
+        for ((o, &l), &(q, f, a)) in self.outs.iter_mut().zip(&s.loads).zip(&s.tally) {
             o.load = l;
-            (o.squashed, o.finite) = (q, f);
+            (o.squashed, o.finite, o.fan_area) = (q, f, a);
         }
         self.core_rate.clone_from(&s.core_rate);
         self.controllers.clone_from(&s.controllers);

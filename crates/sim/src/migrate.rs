@@ -42,6 +42,11 @@ pub struct PrimOut {
     /// and the guard's snapshot keeps both with the seeds).
     pub squashed: u32,
     pub finite: bool,
+    /// The area of its seed polygon, `sum 1/2 t_k t_{k+1} dtheta` (the loop and the area that
+    /// `Boundaries` makes for an object of this primitive alone), where every seed is valid;
+    /// NaN where one is not. Made with the two above, while the seeds are in the cache: an
+    /// object of one primitive's area is this (`World::object_area`).
+    pub fan_area: f64,
     /// Whether the last migration left the contact pieces to `contact_output`.
     pub pieces_due: bool,
     near: Vec<u16>,
@@ -328,7 +333,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         }
     }
     out.pieces_due = !ctx.pieces && !alone;
-    (out.squashed, out.finite) = seed_tally(seeds);
+    (out.squashed, out.finite, out.fan_area) = seed_tally(seeds);
     out.load = load.largest();
     out.edges.sort_unstable();
     out.edges.dedup();
@@ -336,10 +341,19 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     out.fuse.dedup();
 }
 
-/// A primitive's seeds flagged squashed, and whether all their distances and contractions are
-/// finite (`PrimOut::squashed`, `PrimOut::finite`).
-pub fn seed_tally(seeds: &[Seed]) -> (u32, bool) {
-    (seeds.iter().filter(|s| s.squashed()).count() as u32, seeds.iter().all(|s| s.t.is_finite() && s.c.is_finite()))
+/// A primitive's seeds flagged squashed, whether all their distances and contractions are
+/// finite, and the area of their polygon where all are valid (`PrimOut::squashed`,
+/// `PrimOut::finite`, `PrimOut::fan_area`).
+pub fn seed_tally(seeds: &[Seed]) -> (u32, bool, f64) {
+    let n = seeds.len();
+    let dtheta = std::f64::consts::TAU / n as f64;
+    let mut area = 0.0;
+    // as `Boundaries` sums a closed run's fans, from the first seed on
+    for (k, s) in seeds.iter().enumerate() {
+        area += 0.5 * s.t * seeds[(k + 1) % n].t * dtheta;
+    }
+    let all_valid = seeds.iter().all(|s| s.valid());
+    (seeds.iter().filter(|s| s.squashed()).count() as u32, seeds.iter().all(|s| s.t.is_finite() && s.c.is_finite()), if all_valid { area } else { f64::NAN })
 }
 
 /// The contact pieces of seed `seed` of body primitive `i` (axis `u`, the normal of the obstacle

@@ -353,7 +353,7 @@ impl World {
         // the seeds' squashed counts and finiteness, as a migration would leave them (a loaded
         // state's frame reads them before any step)
         for (o, seeds) in w.outs.iter_mut().zip(w.seeds.chunks(n_seeds)) {
-            (o.squashed, o.finite) = crate::migrate::seed_tally(seeds);
+            (o.squashed, o.finite, o.fan_area) = crate::migrate::seed_tally(seeds);
         }
         Ok(w)
     }
@@ -523,7 +523,7 @@ impl World {
                 // no site without a squashed seed: the update would give it no bulge either
                 None => return o.bodies.iter().all(|&i| self.seeds[i as usize * n..(i as usize + 1) * n].iter().all(|s| !s.squashed())),
             };
-            let area = scratch.object_area(&self.prims, &self.seeds, n, &self.axes, &o.bodies);
+            let area = object_area(scratch, &self.prims, &self.seeds, &self.outs, n, &self.axes, &o.bodies);
             // over its goal with a gain of 0 (it falls by at most 30% a pass, so below 1e-6),
             // the update could not bring it nearer either
             let spent = controller.is_some_and(|c| c.gain < 1e-6) && area > goal;
@@ -964,10 +964,10 @@ impl World {
     /// `None`) into `out`, measured in tasks (`in_tasks`). Each area is one object's sum: the
     /// same bits on any thread count.
     fn object_areas(&mut self, objects: &[Option<usize>], out: &mut Vec<f64>) {
-        let (prims, seeds, axes, n, all) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
+        let (prims, seeds, outs, axes, n, all) = (&self.prims, &self.seeds, &self.outs, &self.axes, self.n_seeds, &self.objects);
         let measured = in_tasks(&self.pool, self.threads, objects.len(), &mut self.area_tasks, |range, (b, areas)| {
             areas.clear();
-            areas.extend(objects[range].iter().map(|x| x.map_or(0.0, |x| b.object_area(prims, seeds, n, axes, &all[x].bodies))));
+            areas.extend(objects[range].iter().map(|x| x.map_or(0.0, |x| object_area(b, prims, seeds, outs, n, axes, &all[x].bodies))));
         });
         out.clear();
         for (_, areas) in measured {
@@ -999,10 +999,10 @@ impl World {
     /// Every object's area, the sum of its loops' (`Boundaries::object_area`, the loops
     /// `build_boundaries` would make for it), measured in tasks (`in_tasks`).
     fn measure_object_areas(&mut self) {
-        let (prims, seeds, axes, n, objects) = (&self.prims, &self.seeds, &self.axes, self.n_seeds, &self.objects);
+        let (prims, seeds, outs, axes, n, objects) = (&self.prims, &self.seeds, &self.outs, &self.axes, self.n_seeds, &self.objects);
         let measured = in_tasks(&self.pool, self.threads, objects.len(), &mut self.area_tasks, |range, (b, areas)| {
             areas.clear();
-            areas.extend(objects[range].iter().map(|o| b.object_area(prims, seeds, n, axes, &o.bodies)));
+            areas.extend(objects[range].iter().map(|o| object_area(b, prims, seeds, outs, n, axes, &o.bodies)));
         });
         for (o, &area) in self.objects.iter_mut().zip(measured.iter().flat_map(|(_, areas)| areas)) {
             o.area = area;
@@ -1359,6 +1359,18 @@ fn in_tasks<'s, S: Send + Default>(pool: &rayon::ThreadPool, threads: usize, len
         _ => pool.install(|| scratch.par_iter_mut().enumerate().for_each(|(c, s)| job(c * per..((c + 1) * per).min(len), s))),
     }
     scratch
+}
+
+/// The seed estimate of the area of the object of body primitives `bodies`
+/// (`Boundaries::object_area`, built in `scratch`): for one primitive whose seeds are all valid,
+/// the area its last migration left (`PrimOut::fan_area`, the same bits), without reading its
+/// seeds again (in the falling `rain-4000` the objects' areas read 13 MB of seeds a step).
+#[allow(clippy::too_many_arguments)]
+fn object_area(scratch: &mut Boundaries, prims: &Primitives, seeds: &[Seed], outs: &[PrimOut], n: usize, axes: &[DVec2], bodies: &[u32]) -> f64 {
+    match bodies {
+        &[i] if !outs[i as usize].fan_area.is_nan() => outs[i as usize].fan_area,
+        _ => scratch.object_area(prims, seeds, n, axes, bodies),
+    }
 }
 
 /// One task's sites and `find_sites`' scratch.

@@ -251,7 +251,8 @@ fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
     assert_eq!(bits(f.boundaries), bits(&one));
     assert!(f.boundaries.loops.len() >= f.objects.len());
     // the step measures each object's area without the outline, which the first read of the
-    // frame builds: the same bits as its loops' areas summed in order
+    // frame builds (an object of one primitive: from the polygon its last migration summed,
+    // `PrimOut::fan_area`): the same bits as its loops' areas summed in order
     for o in f.objects {
         let from_loops = f.boundaries.loops.iter().filter(|l| l.object == o.id).fold(0.0, |a, l| a + l.area);
         assert_eq!(o.area.to_bits(), from_loops.to_bits(), "object {}", o.id);

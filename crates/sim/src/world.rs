@@ -461,14 +461,20 @@ impl World {
     /// one surface update (with the bulge update when volume preservation is on). Used by
     /// experiments that prescribe positions.
     pub fn relax(&mut self) -> &StepMetrics {
-        let start = Instant::now();
-        let mut m = StepMetrics { step: self.step, ..Default::default() };
-        self.advance_fades();
-        self.surface(self.volume_active(), 0.0, false, &mut m);
-        // the frame's contact forces, as the next substep would start with
-        self.contact_forces();
-        self.finish_step(&mut m, start);
-        self.metrics = m;
+        // inside the pool, as a step: each parallel phase's install is then a call, where from
+        // outside it hands the phase to the pool and waits (one surface update of the report's
+        // pressed blob took 0.030 ms so, against 0.002)
+        let pool = self.pool.clone();
+        pool.install(|| {
+            let start = Instant::now();
+            let mut m = StepMetrics { step: self.step, ..Default::default() };
+            self.advance_fades();
+            self.surface(self.volume_active(), 0.0, false, &mut m);
+            // the frame's contact forces, as the next substep would start with
+            self.contact_forces();
+            self.finish_step(&mut m, start);
+            self.metrics = m;
+        });
         &self.metrics
     }
 

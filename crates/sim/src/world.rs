@@ -572,7 +572,8 @@ impl World {
         self.influence(m);
     }
 
-    /// The read-only view of the current state.
+    /// The read-only view of the current state. The first call after a step builds the
+    /// frame's outline (`boundaries`); later ones read it.
     pub fn frame(&self) -> Frame<'_> {
         Frame {
             step: self.step,

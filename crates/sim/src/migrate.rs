@@ -39,7 +39,7 @@ pub struct PrimOut {
     pub kept: u32,
     /// Its seeds flagged squashed, and whether every seed's distance and contraction are finite,
     /// as its last migration left them (every step migrates every body primitive at least once,
-    /// and the guard's snapshot keeps both with the seeds).
+    /// and the guard's snapshot keeps them, and `fan_area`, with the seeds).
     pub squashed: u32,
     pub finite: bool,
     /// The area of its seed polygon, `sum 1/2 t_k t_{k+1} dtheta` (the loop and the area that
@@ -347,13 +347,15 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
 pub fn seed_tally(seeds: &[Seed]) -> (u32, bool, f64) {
     let n = seeds.len();
     let dtheta = std::f64::consts::TAU / n as f64;
-    let mut area = 0.0;
-    // as `Boundaries` sums a closed run's fans, from the first seed on
+    let (mut squashed, mut finite, mut valid, mut area) = (0, true, true, 0.0);
+    // one pass; the fans summed as `Boundaries` sums a closed run's, from the first seed on
     for (k, s) in seeds.iter().enumerate() {
+        squashed += s.squashed() as u32;
+        finite &= s.t.is_finite() && s.c.is_finite();
+        valid &= s.valid();
         area += 0.5 * s.t * seeds[(k + 1) % n].t * dtheta;
     }
-    let all_valid = seeds.iter().all(|s| s.valid());
-    (seeds.iter().filter(|s| s.squashed()).count() as u32, seeds.iter().all(|s| s.t.is_finite() && s.c.is_finite()), if all_valid { area } else { f64::NAN })
+    (squashed, finite, if valid { area } else { f64::NAN })
 }
 
 /// The contact pieces of seed `seed` of body primitive `i` (axis `u`, the normal of the obstacle

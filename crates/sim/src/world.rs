@@ -465,17 +465,19 @@ impl World {
         // outside it hands the phase to the pool and waits (one surface update of the report's
         // pressed blob took 0.030 ms so, against 0.002)
         let pool = self.pool.clone();
-        pool.install(|| {
-            let start = Instant::now();
-            let mut m = StepMetrics { step: self.step, ..Default::default() };
-            self.advance_fades();
-            self.surface(self.volume_active(), 0.0, false, &mut m);
-            // the frame's contact forces, as the next substep would start with
-            self.contact_forces();
-            self.finish_step(&mut m, start);
-            self.metrics = m;
-        });
+        pool.install(|| self.relax_in_pool());
         &self.metrics
+    }
+
+    fn relax_in_pool(&mut self) {
+        let start = Instant::now();
+        let mut m = StepMetrics { step: self.step, ..Default::default() };
+        self.advance_fades();
+        self.surface(self.volume_active(), 0.0, false, &mut m);
+        // the frame's contact forces, as the next substep would start with
+        self.contact_forces();
+        self.finish_step(&mut m, start);
+        self.metrics = m;
     }
 
     /// Switches volume preservation; the bulges of the old mode fade out and those of the new
@@ -527,7 +529,7 @@ impl World {
                 Some(c) => c.goal,
                 None if o.bodies.len() == 1 => self.rest_share[o.bodies[0] as usize],
                 // no site without a squashed seed: the update would give it no bulge either
-                None => return o.bodies.iter().all(|&i| self.seeds[i as usize * n..(i as usize + 1) * n].iter().all(|s| !s.squashed())),
+                None => return o.bodies.iter().all(|&i| self.outs[i as usize].squashed == 0),
             };
             let area = object_area(scratch, &self.prims, &self.seeds, &self.outs, n, &self.axes, &o.bodies);
             // over its goal with a gain of 0 (it falls by at most 30% a pass, so below 1e-6),

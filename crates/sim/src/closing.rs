@@ -28,6 +28,9 @@ pub struct ClosingSpeeds {
     /// For each body primitive, the bound on the approach speed of anything it can touch within
     /// the step.
     pub speed: Vec<f64>,
+    /// For each body primitive, its fastest approach to an obstacle within reach (part of
+    /// `speed`; the CFL bound holds it to `solver.cfl_obstacle`).
+    pub wall: Vec<f64>,
     /// For each body primitive, the fastest approach of the same primitives and obstacles along
     /// the line between them (`-d . (v_j - v_i) / |d|`, 0 for those moving apart or passing
     /// side by side; an obstacle's is already normal): what a held bulge update may not miss
@@ -51,8 +54,9 @@ impl ClosingSpeeds {
         self.grid.rebuild(&prims.pos, -margin, size + margin, cell);
         self.speed.resize(bodies, 0.0);
         self.approach.resize(bodies, 0.0);
+        self.wall.resize(bodies, 0.0);
         let grid = &self.grid;
-        self.speed.par_iter_mut().zip(self.approach.par_iter_mut()).enumerate().for_each(|(i, (s, a))| {
+        self.speed.par_iter_mut().zip(self.approach.par_iter_mut()).zip(self.wall.par_iter_mut()).enumerate().for_each(|(i, ((s, a), w))| {
             let (x, v, r) = (prims.pos[i], prims.vel[i], prims.radius[i]);
             let moves = v.length() * dt;
             let (mut fastest, mut nearing): (f64, f64) = (0.0, 0.0);
@@ -70,6 +74,7 @@ impl ClosingSpeeds {
             let wall = obstacles.approach_speed(x, v, r + moves);
             *s = fastest.max(wall);
             *a = nearing.max(wall);
+            *w = wall;
         });
     }
 }
@@ -98,6 +103,7 @@ mod tests {
         assert_eq!(c.speed[1], 30.0);
         assert_eq!(c.speed[2], 0.0);
         assert_eq!(c.speed[3], 1500.0);
+        assert_eq!((c.wall[0], c.wall[3]), (0.0, 1500.0));
         // the pair side by side does not come nearer; the low one nears the floor
         assert_eq!(c.approach[..2], [0.0, 0.0]);
         assert_eq!(c.approach[3], 1500.0);

@@ -105,9 +105,15 @@ pub struct SolverParams {
     pub tolerance: f64,
     /// Largest `omega h` a substep may take (symplectic Euler is stable below 2).
     pub omega_h: f64,
-    /// Largest distance a centre may travel in one substep relative to anything it can touch, as
-    /// a fraction of its visible radius.
+    /// Largest distance a centre may travel in one substep relative to any primitive it can
+    /// touch, as a fraction of its visible radius.
     pub cfl: f64,
+    /// The same toward an obstacle. An obstacle does not give way, and a wall at an angle to a
+    /// seed's axis compresses the seed by the approach over the cosine, so it takes the tighter
+    /// fraction (session 18 took `cfl` from 0.25 to 0.5: a blob thrown into a funnel wall at
+    /// 20,000 units/s then lost 10% of its area in one step, and bounced twice as high, with
+    /// 0.5 here too; with 0.25 here it keeps 0.2%, as before).
+    pub cfl_obstacle: f64,
     /// Most substeps in one step.
     pub max_substeps: u32,
     /// Root-finding method of seed migration (default `Safeguarded`).
@@ -136,7 +142,7 @@ pub struct SolverParams {
 
 impl Default for SolverParams {
     fn default() -> Self {
-        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true, reuse_surface: false, implicit: false }
+        SolverParams { tolerance: 1e-10, omega_h: 0.7, cfl: 0.5, cfl_obstacle: 0.25, max_substeps: 64, root: crate::root::Method::Safeguarded, track: 0.005, keep_rigid_roots: true, reuse_surface: false, implicit: false }
     }
 }
 

@@ -89,6 +89,9 @@ pub fn validate(scene: &Scene, origin: &str) -> Result<(), SceneError> {
     if !(s.cfl.is_finite() && s.cfl > 0.0 && s.cfl <= 1.0) {
         return bad("solver.cfl".into(), format!("{} must be in (0, 1]", s.cfl));
     }
+    if !(s.cfl_obstacle.is_finite() && s.cfl_obstacle > 0.0 && s.cfl_obstacle <= 1.0) {
+        return bad("solver.cfl_obstacle".into(), format!("{} must be in (0, 1]", s.cfl_obstacle));
+    }
     if !(s.track.is_finite() && (0.0..=0.05).contains(&s.track)) {
         return bad("solver.track".into(), format!("{} must be in [0, 0.05] (a fraction of the radius of influence)", s.track));
     }

@@ -46,13 +46,15 @@
 //!   `2 - (h omega)^2 - h gamma` and determinant `1 - h gamma`, stable (Jury) for
 //!   `(h omega)^2 + 2 h gamma <= 4`; the bound keeps 3/4 of that (session 2 kept `h gamma <= 1`
 //!   on its own: 1.4 times the substeps of the landing `rain-1000` pile);
-//! - `n_cfl = ceil(h max_i v_i / (solver.cfl R_i / 2))`, `v_i` the closing speed above: no
-//!   centre moves more than a quarter of its visible radius in a substep relative to anything it
-//!   can touch within the step. (Until session 17 `v_max` was the fastest primitive's speed and
-//!   `R / 2` the smallest: a blob falling with nothing in reach took the whole rain two or three
-//!   substeps a step, where its seeds are placed without root finding and the obstacle sweep
-//!   keeps it out of the walls, and two blobs meeting head-on at twice that speed went
-//!   unresolved.)
+//! - `n_cfl = ceil(h max_i max(v_i / (solver.cfl R_i / 2), w_i / (solver.cfl_obstacle R_i /
+//!   2)))`, `v_i` the closing speed above and `w_i` its obstacles' part: no centre moves more
+//!   than half its visible radius in a substep relative to any primitive it can touch within the
+//!   step, nor more than a quarter of it toward an obstacle. (Until session 17 `v_max` was the
+//!   fastest primitive's speed and `R / 2` the smallest: a blob falling with nothing in reach
+//!   took the whole rain two or three substeps a step, where its seeds are placed without root
+//!   finding and the obstacle sweep keeps it out of the walls, and two blobs meeting head-on at
+//!   twice that speed went unresolved. Until session 18 both fractions were a quarter: the
+//!   landing `rain-1000` took 2.3 substeps a frame of the bench's window, now 1.5.)
 
 use std::time::Instant;
 
@@ -676,7 +678,9 @@ impl World {
                 rate2 = rate2.max(k / m + self.core_rate[i]);
                 let c = kc * lambda * self.outs[i].load + if multi { 6.0 * mat.cohesion.damping } else { 0.0 };
                 damp = damp.max(c / m);
-                cfl_rate = cfl_rate.max(self.closing.speed[i] / (0.5 * self.prims.radius[i]));
+                // `speed` holds the obstacles' approach too: the tighter fraction takes it
+                let half = 0.5 * self.prims.radius[i];
+                cfl_rate = cfl_rate.max(self.closing.speed[i] / (self.solver.cfl * half)).max(self.closing.wall[i] / (self.solver.cfl_obstacle * half));
             }
         }
         if self.solver.implicit {
@@ -688,7 +692,7 @@ impl World {
         // the damping bound keeps that within DAMPED_BUDGET, with omega the stiffness bound's
         let (hg, hw2) = (h * damp, h * h * rate2);
         let n_damp = ((hg + (hg * hg + DAMPED_BUDGET * hw2).sqrt()) / DAMPED_BUDGET).ceil();
-        let n_cfl = (h * cfl_rate / self.solver.cfl).ceil();
+        let n_cfl = (h * cfl_rate).ceil();
         let n = n_stiff.max(n_damp).max(n_cfl).max(1.0);
         // (`as` saturates: an infinite bound reads u32::MAX, and the cap above takes it)
         let bounds = SubstepBounds { stiffness: n_stiff as u32, damping: n_damp as u32, cfl: n_cfl as u32 };

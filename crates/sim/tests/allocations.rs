@@ -34,12 +34,14 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Allocations in each of 20 steps after 400 warm-up steps.
+/// Allocations in each of 20 steps after 600 warm-up steps.
 fn allocations_per_step(name: &str, mode: VolumeMode, threads: usize) -> Vec<u64> {
     let mut scene = isoblob_sim::embedded::resolve(name).unwrap();
     scene.volume.mode = mode;
     let mut w = World::new(&scene, WorldOptions { threads, seeds: None }).unwrap();
-    for _ in 0..400 {
+    // (400 until session 18: with its CFL bound the `rain-250` pile still settles there, its
+    // contacts growing and a few primitives' buffers reaching new highs, in 4 steps of 20)
+    for _ in 0..600 {
         w.step();
     }
     let mut per = Vec::with_capacity(20);

@@ -229,7 +229,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x0b72a3c9143dc176;
+const RAIN_250_PINNED: u64 = 0x382fa35d06294d9f;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -307,8 +307,8 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x0971ca6093783b49),
-    ("funnel-36-high", VolumeMode::Paper, 0x44070431c9fd3c1e),
+    ("funnel-36-high", VolumeMode::Controlled, 0x9a5607887e0ce0c0),
+    ("funnel-36-high", VolumeMode::Paper, 0xf77b2e8f474d9493),
     ("clay", VolumeMode::Controlled, 0x7ef1c1362178e6f4),
 ];
 
@@ -319,12 +319,12 @@ const PINNED: &[(&str, u64)] = &[
     ("funnel-4-low", 0x0c1751f0e673dbbd),
     ("funnel-4-medium", 0x54c3b71333fd8615),
     ("funnel-4-high", 0xaa96b2ebfb61f92c),
-    ("funnel-18-low", 0x2c5bb0e111bbe73d),
-    ("funnel-18-medium", 0x4ed64caf3ec3f13d),
-    ("funnel-18-high", 0x6c83f4a47b8c9124),
-    ("funnel-36-low", 0xb2e79a94645d3e03),
-    ("funnel-36-medium", 0x6da6135ad1bcf3b9),
-    ("funnel-36-high", 0x95a35a6bcc869ce1),
+    ("funnel-18-low", 0x56adb1d749f69fa8),
+    ("funnel-18-medium", 0x45b120f671c1f01e),
+    ("funnel-18-high", 0xf3e2be6b565d1977),
+    ("funnel-36-low", 0x2a3e8cb87d04dc4e),
+    ("funnel-36-medium", 0x5861419fae908d87),
+    ("funnel-36-high", 0x2eaa846927a81a06),
 ];
 
 /// The frame's squashed-seed count, which each primitive's migration now counts for its own

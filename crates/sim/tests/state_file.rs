@@ -78,6 +78,8 @@ fn bad_state_files_are_refused_naming_the_field() {
         ("seeds[2]", Box::new(|s| s.seeds[2].t.pop().map(|_| ()).unwrap_or(()))),
         ("seeds[0]", Box::new(|s| s.seeds[0].t[3] = 1e9)),
         ("fade_paper", Box::new(|s| s.fade_paper = 2.0)),
+        ("solver.cfl", Box::new(|s| s.scene.solver.cfl = 1.5)),
+        ("solver.cfl_obstacle", Box::new(|s| s.scene.solver.cfl_obstacle = 0.0)),
     ];
     for (field, spoil) in cases {
         let mut s = good.clone();

@@ -244,6 +244,26 @@ fn a_stack_under_a_1000_times_heavier_blob_keeps_its_order() {
 }
 
 #[test]
+fn the_cfl_bound_takes_half_a_radius_toward_a_primitive_and_a_quarter_toward_an_obstacle() {
+    // two blobs (R = 80, visible radius 40) 200 apart closing at 6,000 units/s: within the
+    // step's reach (160 + 6,000 h), they may close by 100, half a visible radius (20) five times
+    let pair = free_scene(vec![material("water", Blend::Always)], vec![blob(250.0, 350.0, 3000.0, 0.0, "water"), blob(450.0, 350.0, -3000.0, 0.0, "water")]);
+    assert_eq!((pair.solver.cfl, pair.solver.cfl_obstacle), (0.5, 0.25));
+    assert_eq!(world(&pair).step().bounds.cfl, 5);
+    // one blob 100 above the floor falling at 3,000 units/s (no gravity): it may come 50
+    // nearer the floor, a quarter of a visible radius (10) five times
+    let mut floor = free_scene(vec![material("water", Blend::Always)], vec![blob(350.0, 100.0, 0.0, -3000.0, "water")]);
+    floor.obstacles = vec![ObstacleSpec::Box];
+    assert_eq!(world(&floor).step().bounds.cfl, 5);
+    // each fraction is its own: with the obstacles' fraction at a half the floor's bound is 3
+    floor.solver.cfl_obstacle = 0.5;
+    assert_eq!(world(&floor).step().bounds.cfl, 3);
+    let mut tight = pair.clone();
+    tight.solver.cfl = 0.25;
+    assert_eq!(world(&tight).step().bounds.cfl, 10);
+}
+
+#[test]
 fn the_substeps_are_the_largest_stability_bound() {
     // a lone blob in free fall, far from the walls: nothing can touch it within the step, so
     // the stiffness bound is the resting contact's, ceil(h sqrt(4 MAX_SLOPE k_c / m) / omega_h)

@@ -407,6 +407,12 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
     let (x, r) = (prims.pos[i], prims.radius[i]);
     out.contacts.clear(x);
     out.fuse.clear();
+    out.pieces_due = false;
+    // no squashed seed, no piece: its lists would be built for nothing
+    if out.squashed == 0 {
+        out.load = 0.0;
+        return;
+    }
     let near_walls = !ctx.obstacles.is_empty() && ctx.obstacles.near(x, r, &mut out.near);
     let check_obstacles = near_walls || !out.near.is_empty();
     // lists of the contracting objects at the squashed seeds alone: full sector lists cost
@@ -421,7 +427,6 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
         let wall = if check_obstacles && seed.flags & flags::CLAMPED != 0 { ctx.obstacles.ray(x, u, r, near_walls, &out.near).map(|h| h.normal) } else { None };
         seed_pieces(ctx, i, seed, u, wall, sectors.list(k, seed.t), out, &mut load);
     }
-    out.pieces_due = false;
     out.load = load.largest();
     out.fuse.sort_unstable();
     out.fuse.dedup();

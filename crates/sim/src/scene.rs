@@ -108,11 +108,12 @@ pub struct SolverParams {
     /// Largest distance a centre may travel in one substep relative to any primitive it can
     /// touch, as a fraction of its visible radius.
     pub cfl: f64,
-    /// The same toward an obstacle. An obstacle does not give way, and a wall at an angle to a
-    /// seed's axis compresses the seed by the approach over the cosine, so it takes the tighter
-    /// fraction (session 18 took `cfl` from 0.25 to 0.5: a blob thrown into a funnel wall at
-    /// 20,000 units/s then lost 10% of its area in one step, and bounced twice as high, with
-    /// 0.5 here too; with 0.25 here it keeps 0.2%, as before).
+    /// The same toward an obstacle, where the bound takes the smaller of this and `cfl` (the
+    /// closing speed holds the obstacles' approach too). An obstacle does not give way, and a
+    /// wall at an angle to a seed's axis compresses the seed by the approach over the cosine, so
+    /// it takes the tighter fraction by default (session 18 took `cfl` from 0.25 to 0.5: a blob
+    /// thrown into a funnel wall at 20,000 units/s then lost 10% of its area in one step, and
+    /// bounced twice as high, with 0.5 here too; with 0.25 here it keeps 0.2%, as before).
     pub cfl_obstacle: f64,
     /// Most substeps in one step.
     pub max_substeps: u32,

@@ -678,7 +678,8 @@ impl World {
                 rate2 = rate2.max(k / m + self.core_rate[i]);
                 let c = kc * lambda * self.outs[i].load + if multi { 6.0 * mat.cohesion.damping } else { 0.0 };
                 damp = damp.max(c / m);
-                // `speed` holds the obstacles' approach too: the tighter fraction takes it
+                // `speed` holds the obstacles' approach too, so toward an obstacle the smaller of
+                // the two fractions holds
                 let half = 0.5 * self.prims.radius[i];
                 cfl_rate = cfl_rate.max(self.closing.speed[i] / (self.solver.cfl * half)).max(self.closing.wall[i] / (self.solver.cfl_obstacle * half));
             }

@@ -29,6 +29,29 @@ pub struct SeedSample {
     /// Whether another body primitive of the object, or a bulge of one, reaches `P` (with no
     /// contraction either, `G_i(P)` is then the primitive's own field and bulges alone).
     pub foreign: bool,
+    /// With the gain terms asked for (`seed_sample_gains`): what the bulges' strengths add to
+    /// `G_i(P)`, for the controller's Jacobian (see `World::bulge_update`).
+    pub gains: GainTerms,
+}
+
+/// The bulge terms of `G_i(P)` whose strengths the controller sets (bulges below
+/// `MAX_STRENGTH`), and `dG/dt` along the seed's axis: a gain `g_A` scales its object's
+/// bulges, so `dG/dg_A = own / g_A`; a bulge of a contracting object `B` lowers `G` as it
+/// raises `F_B` (eq. [5]), so `dG/dg_B = -other / g_B`.
+#[derive(Clone, Copy, Debug)]
+pub struct GainTerms {
+    pub slope: f64,
+    /// Sum of the seed's own object's bulge fields.
+    pub own: f64,
+    /// The bulge fields of the contracting object whose bulges add most, and that object.
+    pub other: f64,
+    pub other_object: u32,
+}
+
+impl Default for GainTerms {
+    fn default() -> Self {
+        GainTerms { slope: 0.0, own: 0.0, other: 0.0, other_object: NONE }
+    }
 }
 
 /// Evaluates `G_i` at `p` and its derivative along the axis `u`: `(G - Iso, dG/dt, sample)`,
@@ -37,7 +60,20 @@ pub struct SeedSample {
 /// `p` (in order) gives the same bits.
 #[inline]
 pub fn seed_sample(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) {
+    sample::<false>(near, p, u)
+}
+
+/// `seed_sample` with the sample's `gains` filled in (the same `G` and `dG/dt`, in the same bits).
+#[inline]
+pub fn seed_sample_gains(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) {
+    sample::<true>(near, p, u)
+}
+
+#[inline(always)]
+fn sample<const GAINS: bool>(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) {
     let mut s = SeedSample { dominant_j: NONE, ..Default::default() };
+    // the gain terms: the own object's, the open group's and the largest contracting group's
+    let (mut own_b, mut group_b, mut group_obj, mut best_b, mut best_obj) = (0.0, 0.0, NONE, 0.0, NONE);
     let mut own_sum = 0.0;
     let mut own_d = 0.0;
     let mut c_sum = 0.0;
@@ -49,9 +85,15 @@ pub fn seed_sample(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) 
             if acc > ISO {
                 c_sum += ISO - acc;
                 c_d -= acc_d;
+                if GAINS && group_b > best_b {
+                    (best_b, best_obj) = (group_b, group_obj);
+                }
             }
             acc = 0.0;
             acc_d = 0.0;
+            if GAINS {
+                (group_b, group_obj) = (0.0, n.object);
+            }
         }
         let d = p - n.pos;
         let d2 = d.length_squared();
@@ -60,14 +102,17 @@ pub fn seed_sample(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) 
         }
         let (f, grad) = field_and_gradient_q(d, d2 * n.inv_r2, n.inv_r2, n.strength);
         let fd = grad.dot(u);
+        let gained = if GAINS && n.gained { f } else { 0.0 };
         match n.kind {
             Kind::Other => {
                 acc += f;
                 acc_d += fd;
+                group_b += gained;
             }
             kind => {
                 own_sum += f;
                 own_d += fd;
+                own_b += gained;
                 s.foreign |= matches!(kind, Kind::SameBody | Kind::SameBulge);
                 if kind == Kind::Own {
                     s.own = f;
@@ -81,9 +126,15 @@ pub fn seed_sample(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) 
     if acc > ISO {
         c_sum += ISO - acc;
         c_d -= acc_d;
+        if GAINS && group_b > best_b {
+            (best_b, best_obj) = (group_b, group_obj);
+        }
     }
     s.g = own_sum + c_sum;
     s.contraction = c_sum;
+    if GAINS {
+        s.gains = GainTerms { slope: own_d + c_d, own: own_b, other: best_b, other_object: best_obj };
+    }
     (s.g - ISO, own_d + c_d, s)
 }
 

@@ -18,6 +18,7 @@ pub mod guard;
 pub mod hash;
 pub mod implicit;
 pub mod influence;
+pub mod jacobian;
 pub mod kernel;
 pub mod material;
 pub mod migrate;

@@ -6,7 +6,8 @@
 use glam::DVec2;
 
 use crate::contact::{ContactPiece, Pieces};
-use crate::field::{for_each_contracting, own_terms_only, seed_sample, OUT_OF_REACH};
+use crate::jacobian::RowShare;
+use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sample_gains, GainTerms, OUT_OF_REACH};
 use crate::sector::{Near, Sectors};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
@@ -49,6 +50,12 @@ pub struct PrimOut {
     pub fan_area: f64,
     /// Whether the last migration left the contact pieces to `contact_output`.
     pub pieces_due: bool,
+    /// Per seed, the gain terms at its root (`field::GainTerms`), as the passes of the bulge
+    /// update that ask for them (`Ctx::gains`) left them; empty after a bulge-free pass (no
+    /// bulge reaches any seed there).
+    pub gains: Vec<GainTerms>,
+    /// Its share of its object's row in the correction passes' Jacobian, from `gains`.
+    pub share: RowShare,
     near: Vec<u16>,
     /// The changed bulges that may reach a seed (centre, `R^2`), and whether one reaches each
     /// seed where it starts (`Ctx::changed`; reused).
@@ -88,6 +95,8 @@ pub struct Ctx<'a> {
     /// changed (a kernel and its gradient are exactly zero outside the disc), so its migration
     /// would end where it starts, and the seed keeps its position and classification.
     pub changed: &'a [bool],
+    /// Whether a migrated seed keeps its gain terms (`PrimOut::gains`).
+    pub gains: bool,
 }
 
 /// Which pass a migration is: the bulge-free first pass starts from and writes `t0` (and
@@ -228,6 +237,13 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
     }
     let sectors = &*sectors;
+    if pass == Pass::BulgeFree {
+        out.gains.clear();
+        out.share.clear();
+    } else if ctx.gains && out.gains.len() != seeds.len() {
+        out.gains.clear();
+        out.gains.resize(seeds.len(), GainTerms::default());
+    }
     for (k, seed) in seeds.iter_mut().enumerate() {
         if alone {
             let u = ctx.axes[k];
@@ -287,7 +303,13 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             out.kept += 1;
             continue;
         }
-        let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, ctx.track * r, |t| seed_sample(sectors.list(k, t), x + u * t, u));
+        let m = if ctx.gains {
+            let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, ctx.track * r, |t| seed_sample_gains(sectors.list(k, t), x + u * t, u));
+            out.gains[k] = m.sample.gains;
+            m
+        } else {
+            migrate_with(ctx.method, start, t_hi, ctx.tolerance, ctx.track * r, |t| seed_sample(sectors.list(k, t), x + u * t, u))
+        };
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
         let s = m.sample;
@@ -333,6 +355,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         }
     }
     out.pieces_due = !ctx.pieces && !alone;
+    if ctx.gains {
+        out.share.sum(seeds, &out.gains);
+    }
     (out.squashed, out.finite, out.fan_area) = seed_tally(seeds);
     out.load = load.largest();
     out.edges.sort_unstable();

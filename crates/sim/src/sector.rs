@@ -24,6 +24,7 @@ use glam::DVec2;
 
 use crate::kernel::{wyvill, ISO};
 use crate::state::{Primitives, NONE};
+use crate::volume::MAX_STRENGTH;
 
 /// Consecutive seeds that share a sector list (4 to 15 cost within a few percent of each other,
 /// counted in instructions and mispredicted branches on the funnel and rain scenes).
@@ -65,6 +66,9 @@ pub struct Near {
     pub j: u32,
     pub object: u32,
     pub kind: Kind,
+    /// Whether it is a bulge whose strength the controller sets (below `MAX_STRENGTH`): its
+    /// field counts in the seed's gain terms (`field::GainTerms`).
+    pub gained: bool,
     /// First of its object in the list it is in (the evaluation closes the previous object's
     /// blended field here).
     pub new_group: bool,
@@ -242,6 +246,7 @@ pub fn gather(prims: &Primitives, nbrs: &[u32], i: usize, out: &mut Vec<Near>) {
             j: j as u32,
             object,
             kind,
+            gained: prims.bulge_of[j] != NONE && prims.strength[j] < MAX_STRENGTH,
             new_group: object != last,
         });
         last = object;

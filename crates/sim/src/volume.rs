@@ -31,14 +31,13 @@ use crate::state::Seed;
 
 /// Most squashed runs of one primitive that get sites (the largest losses win).
 pub const MAX_RUNS_PER_PRIMITIVE: usize = 4;
-/// Most correction passes of `controlled` mode in one bulge update: each sets the gains from the
-/// areas measured after the pass before (`Controller::correct`) and re-migrates only the seeds
-/// that a bulge whose strength changed reaches.
-pub const MAX_CORRECTIONS: usize = 4;
-/// The fraction of its Newton or secant step a gain correction takes in the correction passes
-/// after the first (not a backtrack). Measured with merged sites (`MERGE_ANGLE`) on `funnel-36-high`, the worst single
-/// step in 1,200 (a collision at step 71): 1.0, 0.7, 0.5 give 2.11%, 1.46%, 2.17%.
-pub const CORRECTION_RELAX: f64 = 0.7;
+/// Most correction passes of `controlled` mode in one bulge update: each sets the gains by a
+/// coupled Newton step (`jacobian`) from the areas measured after the pass before and
+/// re-migrates only the seeds that a bulge whose strength changed reaches. (Over 20 landing
+/// steps of `rain-1000` from step 120, 1, 2, 3 and 4 passes left 261, 97, 49 and 38 object-steps
+/// of about 3,700 more than 1% off for 1.94, 2.12, 2.19 and 2.21 M evaluations; until session 19
+/// the objects stepped alone, and four passes left 202 for 2.53 M.)
+pub const MAX_CORRECTIONS: usize = 2;
 /// Largest strength of one bulge.
 pub const MAX_STRENGTH: f64 = 3.0;
 /// Largest controller gain.
@@ -258,53 +257,16 @@ impl Controller {
         g.clamp(0.7 * self.gain, 1.4 * self.gain + 1.0).clamp(0.0, MAX_GAIN)
     }
 
-    /// One correction pass of the bulge update for an object whose area, with its bulges at this
-    /// gain, measured `area` (the controller is ours: the paper sets a bulge's strength once, by
-    /// eq. [8]). `last` is the object's previous `(gain, area)` in this update (`None` before the
-    /// first correction), updated by `observe`. Returns the gain the next pass migrates with:
-    ///
-    /// - within `tolerance` of `target`, the same gain;
-    /// - after an overshoot (see `observe`), half-way back to `last`'s gain, which stays the
-    ///   reference;
-    /// - otherwise a safeguarded Newton step (`next_gain`; a secant once `last` exists), of which
-    ///   the passes after the first take `CORRECTION_RELAX`.
-    pub fn correct(&mut self, last: &mut Option<(f64, f64)>, area: f64, target: f64, loss: f64, tolerance: f64) -> f64 {
-        let (g, prev) = (self.gain, *last);
-        let overshot = self.observe(last, area, target, loss);
-        if (area - target).abs() <= tolerance {
-            return g;
+    /// Takes in a measured `area` at the present gain: learns the sensitivity from `last`, the
+    /// object's previous measurement in this update, and makes this one `last`. The sensitivity
+    /// steps an object whose own bulges reach no root they move (`next_gain`; the Jacobian of
+    /// `jacobian` has no diagonal for it), and the bulge update takes in the areas after its last
+    /// pass too, so that the next step starts from what that pass taught.
+    pub fn observe(&mut self, last: &mut Option<(f64, f64)>, area: f64, loss: f64) {
+        if let Some((g_prev, a_prev)) = *last {
+            self.learn(g_prev, a_prev, self.gain, area, loss);
         }
-        if let (true, Some((g_prev, _))) = (overshot, prev) {
-            self.gain = 0.5 * (g_prev + g);
-            return self.gain;
-        }
-        let g1 = self.next_gain(area, target, loss);
-        // two pressed objects that raise their gains together each see the other's push as their
-        // own shortfall, and full steps overshoot
-        self.gain = if prev.is_none() { g1 } else { g + CORRECTION_RELAX * (g1 - g) };
-        self.gain
-    }
-
-    /// Takes in a measured `area` at the present gain: unless it overshot (crossed `target` and
-    /// ended further from it than at `last`), learns the sensitivity from `last` and makes this
-    /// measurement `last`. Returns whether it overshot. The bulge update calls it alone after its
-    /// last correction pass, so that the next step starts from what that pass taught.
-    ///
-    /// An area that moved away from its target on the same side is not an overshoot: the object's
-    /// neighbours pushed it (in a pile each object's area also answers its neighbours' bulges),
-    /// and the object steps on from where it is. Until session 16 any worse error backtracked,
-    /// toward a gain whose area had been measured against the neighbours' earlier bulges: in the
-    /// landing pile of `rain-1000`, pressed objects walked back to that gain while their areas
-    /// fell (one from 2.1% to 5.9% below its goal over five passes).
-    pub fn observe(&mut self, last: &mut Option<(f64, f64)>, area: f64, target: f64, loss: f64) -> bool {
-        let overshot = last.is_some_and(|(_, a_prev)| (area - target).abs() > (a_prev - target).abs() && (a_prev - target) * (area - target) < 0.0);
-        if !overshot {
-            if let Some((g_prev, a_prev)) = *last {
-                self.learn(g_prev, a_prev, self.gain, area, loss);
-            }
-            *last = Some((self.gain, area));
-        }
-        overshot
+        *last = Some((self.gain, area));
     }
 
     /// Learns the sensitivity from two measurements, keeping it within sane bounds.
@@ -398,43 +360,18 @@ mod tests {
     }
 
     #[test]
-    fn a_pushed_object_steps_on_and_an_overshoot_backs_off() {
-        let (target, loss, tol) = (1000.0, 100.0, 2.0);
-        // first pass: 20 short, a full Newton step up
+    fn observing_learns_from_the_last_measurement() {
+        let loss = 100.0;
         let mut c = Controller::default();
         let mut last = None;
-        let g1 = c.correct(&mut last, 980.0, target, loss, tol);
-        assert_eq!(g1, Controller::default().next_gain(980.0, target, loss));
-        assert!(g1 > INITIAL_GAIN && last == Some((INITIAL_GAIN, 980.0)));
-        // its neighbours pushed it: 30 short after raising its gain, the same side. It steps up
-        // again from where it is (the rule until session 16 went back toward 4)
-        let (pushed, s) = (c, c.sensitivity);
-        let g2 = c.correct(&mut last, 970.0, target, loss, tol);
-        assert!(g2 > g1, "{g2} after {g1}");
-        assert_eq!(c.sensitivity, s, "an area that fell as the gain rose teaches nothing");
-        assert_eq!(last, Some((g1, 970.0)));
-        // an overshoot instead: 25 over, further off than 20 short. Half-way back to 4, which
-        // stays the reference
-        let mut c = pushed;
-        let mut last = Some((INITIAL_GAIN, 980.0));
-        let back = c.correct(&mut last, 1025.0, target, loss, tol);
-        assert_eq!(back, 0.5 * (INITIAL_GAIN + g1));
-        assert_eq!(last, Some((INITIAL_GAIN, 980.0)));
-        // crossing to 10 over (closer) is no overshoot: a relaxed secant step down
-        let mut c = pushed;
-        let mut last = Some((INITIAL_GAIN, 980.0));
-        let down = c.correct(&mut last, 1010.0, target, loss, tol);
-        assert!(down < g1 && last == Some((g1, 1010.0)), "{down}");
-        // within tolerance: the gain stays, and the measurement teaches the sensitivity
-        let mut c = pushed;
-        let mut last = Some((INITIAL_GAIN, 980.0));
-        assert_eq!(c.correct(&mut last, 999.0, target, loss, tol), g1);
-        assert!(c.sensitivity != s && last == Some((g1, 999.0)));
-        // `observe` alone (after the last pass) learns the same and sets no gain
-        let mut o = pushed;
-        let mut last_o = Some((INITIAL_GAIN, 980.0));
-        assert!(!o.observe(&mut last_o, 999.0, target, loss));
-        assert_eq!((o, last_o), (c, last));
+        // the first measurement teaches nothing
+        c.observe(&mut last, 980.0, loss);
+        assert_eq!((c, last), (Controller::default(), Some((INITIAL_GAIN, 980.0))));
+        // a step up that gained 10: dA/dg / L = 10 / 1 / 100
+        c.gain = INITIAL_GAIN + 1.0;
+        c.observe(&mut last, 990.0, loss);
+        assert!((c.sensitivity - 0.1_f64.max(0.5 * INITIAL_SENSITIVITY)).abs() < 1e-12, "{}", c.sensitivity);
+        assert_eq!(last, Some((INITIAL_GAIN + 1.0, 990.0)));
     }
 
     #[test]

@@ -68,6 +68,7 @@ use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics, SubstepBounds};
 use crate::grid::{within_reach, Grid, Neighbours, SKIN};
 use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
 use crate::implicit::Couplings;
+use crate::jacobian::{GainSystem, Row};
 use crate::influence::{assign_object_ids, IdScratch, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
@@ -765,6 +766,7 @@ impl World {
             pieces,
             bodies: self.bodies,
             changed: if matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }) { &self.bulge_changed } else { &[] },
+            gains: self.fade_controlled > 0.0 && matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }),
         };
         let n = self.n_seeds;
         let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
@@ -803,7 +805,7 @@ impl World {
     }
 
     fn bulge_update(&mut self, track: f64, m: &mut StepMetrics, scratch: &mut BulgeScratch) {
-        let BulgeScratch { objects: per_object, last, measured, areas } = scratch;
+        let BulgeScratch { objects: per_object, last, measured, areas, system, rows } = scratch;
         per_object.clear();
         let t = Instant::now();
         let n = self.n_seeds;
@@ -925,16 +927,17 @@ impl World {
         if fc <= 0.0 {
             return;
         }
-        // correction passes: a safeguarded Newton (secant once two measurements exist) on each
-        // object's gain (`Controller::correct`) from the areas measured after the last pass. An
-        // object within tolerance keeps its gain, and a pass re-migrates only the seeds that a
-        // bulge whose strength changed reaches (session 4 re-ran every seed near any bulge, and
-        // re-set gains that had not changed: three passes a step in `funnel-36-high` where one
-        // is needed). The last pass's gains stand, and the areas measured after it only teach
-        // the sensitivities: until session 16 one more pass went back to each object's best
-        // measured gain, unmeasured, and in a pile that gain had been measured against the
-        // neighbours' earlier bulges (`rain-1000`'s landing, 10 steps: 461 object-steps over 1%
-        // off after the update, against 248 keeping the last pass's gains)
+        // correction passes: a coupled Newton step on the gains (`jacobian`) from the areas
+        // measured after the last pass and the gain terms its seeds left. An object whose
+        // residual, less its neighbours' steps, is within tolerance keeps its gain, and a pass
+        // re-migrates only the seeds that a bulge whose strength changed reaches (session 4
+        // re-ran every seed near any bulge, and re-set gains that had not changed: three passes
+        // a step in `funnel-36-high` where one is needed). The last pass's gains stand, and the
+        // areas measured after it teach the sensitivities that an object without a diagonal
+        // steps on (`Controller::next_gain`): until session 16 one more pass went back to each
+        // object's best measured gain, unmeasured, and in a pile that gain had been measured
+        // against the neighbours' earlier bulges (`rain-1000`'s landing, 10 steps: 461
+        // object-steps over 1% off after the update, against 248 keeping the last pass's gains)
         last.clear();
         last.resize(per_object.len(), None);
         for pass in 0..=MAX_CORRECTIONS {
@@ -943,27 +946,42 @@ impl World {
             measured.clear();
             measured.extend(per_object.iter().map(|ob| ob.index.filter(|_| ob.loss > 0.0)));
             self.object_areas(measured, areas);
+            system.clear();
+            rows.clear();
+            for (idx, ob) in per_object.iter().enumerate() {
+                let Some(index) = ob.index.filter(|_| ob.loss > 0.0) else { continue };
+                let target = ob.area0 + fc * (ob.goal - ob.area0);
+                let c = self.controllers.get_mut(ob.object).expect("inserted above");
+                c.observe(&mut last[idx], areas[idx], ob.loss);
+                if pass == MAX_CORRECTIONS {
+                    continue;
+                }
+                let (residual, tolerance, gain) = (target - areas[idx], v.tolerance * ob.goal, c.gain);
+                // the step of an object whose own bulges reach no root they can move
+                let step = if residual.abs() <= tolerance { 0.0 } else { c.next_gain(areas[idx], target, ob.loss) - gain };
+                let (outs, controllers) = (&self.outs, &self.controllers);
+                let shares = self.objects[index].bodies.iter().map(|&i| &outs[i as usize].share);
+                system.add_row(Row { object: ob.object, diagonal: 0.0, residual, tolerance, gain, step }, shares, |o| controllers.get(o).map_or(0.0, |c| c.gain));
+                rows.push(idx);
+            }
+            if pass == MAX_CORRECTIONS {
+                m.phase_ms.volume += ms(t);
+                break;
+            }
+            system.solve();
             let mut changed = false;
             self.bulge_changed.clear();
             self.bulge_changed.resize(self.prims.len() - self.bodies, false);
-            for (idx, ob) in per_object.iter().enumerate() {
-                let ObjectBulges { object: obj, first, end, loss, area0, goal, .. } = *ob;
-                if loss <= 0.0 {
+            for (row, &idx) in system.rows().iter().zip(rows.iter()) {
+                if row.step == 0.0 {
                     continue;
                 }
-                let target = area0 + fc * (goal - area0);
-                let c = self.controllers.get_mut(obj).expect("inserted above");
-                if pass == MAX_CORRECTIONS {
-                    c.observe(&mut last[idx], areas[idx], target, loss);
-                    continue;
-                }
-                let g = c.gain;
-                let g1 = c.correct(&mut last[idx], areas[idx], target, loss, v.tolerance * goal);
-                if g1 != g {
-                    self.set_gain(first, end, fp, g1);
-                    self.bulge_changed[first - self.bodies..end - self.bodies].fill(true);
-                    changed = true;
-                }
+                let ObjectBulges { object, first, end, .. } = per_object[idx];
+                let g1 = row.gain + row.step;
+                self.controllers.get_mut(object).expect("inserted above").gain = g1;
+                self.set_gain(first, end, fp, g1);
+                self.bulge_changed[first - self.bodies..end - self.bodies].fill(true);
+                changed = true;
             }
             m.phase_ms.volume += ms(t);
             if !changed {
@@ -1343,6 +1361,9 @@ pub(crate) struct BulgeScratch {
     /// The objects (`World::objects` indices) whose areas a pass measures, and their areas.
     measured: Vec<Option<usize>>,
     areas: Vec<f64>,
+    /// The correction passes' linearised system, and each row's index in `objects`.
+    system: GainSystem,
+    rows: Vec<usize>,
 }
 
 /// The items (primitives or objects) a task of `in_tasks` takes (the bulge update's sites and

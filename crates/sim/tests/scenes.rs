@@ -229,7 +229,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x382fa35d06294d9f;
+const RAIN_250_PINNED: u64 = 0x29ba91b3fbe9329d;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -307,9 +307,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x9a5607887e0ce0c0),
+    ("funnel-36-high", VolumeMode::Controlled, 0x31326273578d8869),
     ("funnel-36-high", VolumeMode::Paper, 0xf77b2e8f474d9493),
-    ("clay", VolumeMode::Controlled, 0x7ef1c1362178e6f4),
+    ("clay", VolumeMode::Controlled, 0xe4a7f1210c628528),
 ];
 
 const PINNED: &[(&str, u64)] = &[

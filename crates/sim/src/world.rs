@@ -1419,3 +1419,7 @@ const MIN_PER_TASK: usize = 32;
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
+
+#[cfg(test)]
+#[path = "jacobian_check.rs"]
+mod jacobian_check;

@@ -94,6 +94,17 @@ pub const DAMPED_BUDGET: f64 = 3.0;
 /// 2.0 hold a few more steps for no fewer evaluations, and without the gate `funnel-36-high`'s
 /// worst step rises 0.96% -> 1.10% (session 14).
 pub const HOLD_SPEED: f64 = 0.5;
+/// How far from its goal, in `volume.tolerance`s, an object may drift while a step holds its
+/// bulges (see `World::hold_bulges`): the update steers each object to within one tolerance,
+/// and a held step lets it wander to two before the next update (a hysteresis band). The
+/// coupled correction (`jacobian`) leaves an object anywhere inside its dead zone, some at its
+/// edge, and with a band of one tolerance those drifted out and the resting pile updated again
+/// every few steps, each update kicking it. Measured (session 19, 900 steps, steps 300-900 against
+/// `off`): `funnel-18-high` evaluates 2.81 -> 2.34 times as much as without volume
+/// preservation, `funnel-36-high` 1.62 -> 1.30, `funnel-36-medium` 1.10 -> 1.04, and their
+/// largest area errors at rest go 0.20% -> 0.40%; a band of three tolerances gives 2.30 and 1.17
+/// for 0.59%.
+pub const HOLD_TOLERANCES: f64 = 2.0;
 
 /// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
 pub const CLEARANCE: f64 = 0.05;
@@ -503,7 +514,7 @@ impl World {
     /// In `controlled` mode (faded in), a step in which nothing approaches any body faster than
     /// `HOLD_SPEED` (its approach speed, see `closing`; automatic substeps) first migrates with
     /// the bulges it carries, which ride with their parents. If then every object is within
-    /// `volume.tolerance` of the goal the last bulge update set it (its rest area where that
+    /// `HOLD_TOLERANCES` tolerances of the goal the last bulge update set it (its rest area where that
     /// update gave it no bulge, if it is one primitive), or over its goal with a spent gain
     /// (bulges cannot take an area down), the step keeps those bulges and their gains and skips
     /// the bulge update (returns true). A resting pile then migrates as without volume
@@ -525,7 +536,7 @@ impl World {
             return false;
         }
         self.surface(false, self.solver.track, true, m);
-        let (n, tolerance, scratch) = (self.n_seeds, self.volume.tolerance, &mut self.area_scratch);
+        let (n, tolerance, scratch) = (self.n_seeds, HOLD_TOLERANCES * self.volume.tolerance, &mut self.area_scratch);
         let held = self.objects.iter().all(|o| {
             let controller = self.controllers.get(o.id).filter(|c| c.goal > 0.0);
             let goal = match controller {

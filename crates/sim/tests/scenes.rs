@@ -309,7 +309,7 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
     ("funnel-36-high", VolumeMode::Controlled, 0x31326273578d8869),
     ("funnel-36-high", VolumeMode::Paper, 0xf77b2e8f474d9493),
-    ("clay", VolumeMode::Controlled, 0xe4a7f1210c628528),
+    ("clay", VolumeMode::Controlled, 0xb94f6e01b3f733c1),
 ];
 
 const PINNED: &[(&str, u64)] = &[

@@ -14,19 +14,31 @@
 //!
 //! from each seed's gain terms at its root (`field::GainTerms`). The step solves
 //! `J dg = target - area` over the objects being corrected by Gauss-Seidel sweeps in row order
-//! (the same bits on any thread count), with each object's step bounded as
-//! `Controller::next_gain` bounds it and a dead zone: an object whose remaining residual, after
+//! (the same bits on any thread count), with each object's step bounded (`STEP_DOWN`,
+//! `STEP_UP`) and a dead zone: an object whose remaining residual, after
 //! its neighbours' steps, is within its tolerance keeps its gain (its bulges then need no
 //! migration).
 //!
 //! Until session 19 each object stepped alone, a secant on its own measured response: in a
 //! pile, where two pressed objects each see the other's push as their own shortfall, it took
 //! four passes and still left 791 object-steps of 3,703 more than `volume.tolerance` off over 20
-//! landing steps of `rain-1000` (202 more than 1% off); the coupled step leaves 209 (97) after two.
+//! landing steps of `rain-1000` (202 more than 1% off); the coupled step leaves 113 (45) after two.
 
 use crate::field::GainTerms;
 use crate::state::{flags, Seed, NONE};
 use crate::volume::MAX_GAIN;
+
+/// The most a correction pass moves a gain: down to `STEP_DOWN g`, up to `STEP_UP g + 1`. The
+/// step is taken from the measured Jacobian, so the bounds only catch a linearisation that a
+/// changed contact broke; session 16's controller, which stepped on a learnt sensitivity, kept
+/// `0.7 g` and `1.4 g + 1` (as `Controller::next_gain` still does). Measured over 20 landing
+/// steps of `rain-1000` from step 120 (object-steps more than 1% / more than the tolerance off
+/// after the update, evaluations): those bounds 97 / 209, 2.12 M; `0.5 g` to `2 g + 1` 59 / 133,
+/// 2.09 M; these 45 / 113, 2.07 M; none 51 / 132, 2.08 M. The resting `funnel-36-high` pile
+/// (900 steps) settles to a median kinetic energy of 0.16 over steps 600-900 against 9.9, in
+/// 1.24 M evaluations against 1.29 M.
+pub const STEP_DOWN: f64 = 0.3;
+pub const STEP_UP: f64 = 3.0;
 
 /// Gauss-Seidel sweeps of one solve. The coupling is weak beside the diagonal (a contact moves
 /// less of `A`'s area than `A`'s own bulges), and the steps stop changing after a few.
@@ -145,7 +157,7 @@ impl GainSystem {
 
     /// The Gauss-Seidel solve: each row with a diagonal takes the step that zeroes its
     /// residual less its neighbours' steps' share (`sum_B dA/dg_B dg_B`), or none within its
-    /// tolerance, bounded to `[0.7 g, 1.4 g + 1]` and `[0, MAX_GAIN]`.
+    /// tolerance, bounded to `[STEP_DOWN g, STEP_UP g + 1]` and `[0, MAX_GAIN]`.
     pub fn solve(&mut self) {
         self.columns.clear();
         self.columns.extend(self.rows.iter().enumerate().map(|(r, row)| (row.object, r as u32)));
@@ -170,7 +182,7 @@ impl GainSystem {
                     continue;
                 }
                 let g = row.gain;
-                let g1 = if s.abs() <= row.tolerance { g } else { (g + s / row.diagonal).clamp(0.7 * g, 1.4 * g + 1.0).clamp(0.0, MAX_GAIN) };
+                let g1 = if s.abs() <= row.tolerance { g } else { (g + s / row.diagonal).clamp(STEP_DOWN * g, STEP_UP * g + 1.0).clamp(0.0, MAX_GAIN) };
                 row.step = g1 - g;
             }
         }
@@ -216,11 +228,11 @@ mod tests {
         pair(&mut s, 0.05, -0.05);
         s.solve();
         assert!(s.rows().iter().all(|r| r.step == 0.0));
-        // far short: at most 1.4 g + 1 (4 -> 6.6); far over: at least 0.7 g
+        // far short: at most 3 g + 1 (4 -> 13); far over: at least 0.3 g (4 -> 1.2)
         s.clear();
         s.rows.extend([row(1, 10.0, 1000.0, 4.0), row(2, 10.0, -1000.0, 4.0)]);
         s.solve();
-        assert!((s.rows()[0].step - 2.6).abs() < 1e-12 && (s.rows()[1].step + 1.2).abs() < 1e-12);
+        assert!((s.rows()[0].step - 9.0).abs() < 1e-12 && (s.rows()[1].step + 2.8).abs() < 1e-12, "{:?}", s.rows());
         // a row without a diagonal keeps the step it was given, and its neighbour answers it
         s.clear();
         s.rows.extend([row(1, 10.0, 0.0, 4.0), Row { step: 1.0, ..row(2, 0.0, 3.0, 4.0) }]);

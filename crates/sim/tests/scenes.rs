@@ -229,7 +229,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x29ba91b3fbe9329d;
+const RAIN_250_PINNED: u64 = 0xccb0fe2b6277e8d4;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -307,9 +307,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x31326273578d8869),
+    ("funnel-36-high", VolumeMode::Controlled, 0x855b293f1478333a),
     ("funnel-36-high", VolumeMode::Paper, 0xf77b2e8f474d9493),
-    ("clay", VolumeMode::Controlled, 0xb94f6e01b3f733c1),
+    ("clay", VolumeMode::Controlled, 0xcd687e5289f9912d),
 ];
 
 const PINNED: &[(&str, u64)] = &[

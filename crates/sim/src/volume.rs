@@ -16,8 +16,8 @@
 //!
 //! Strengths: `paper` mode uses eq. [8], `alpha f(x) + d^beta`, with `x` the bulge's distance
 //! to the surface (`(1 - placement) t0`) measured in the bulge's own kernel. `controlled` mode
-//! gives each site `g * fan / a_parent` and solves the object's gain `g` by a safeguarded
-//! Newton iteration on the measured area (see `world`).
+//! gives each site `g * fan / a_parent` and solves the objects' gains `g` together by a coupled
+//! Newton step on the measured areas (`jacobian`, from the world's correction passes).
 //!
 //! Runaway (the paper's figs. 7-8) cannot happen: bulges carry no seeds, so they never make
 //! sites; they are placed from this step's seeds, inside the surface; their number per primitive
@@ -245,9 +245,10 @@ impl Controllers {
 }
 
 impl Controller {
-    /// One safeguarded Newton step toward `area = target`, given the total fan loss `loss`: the
-    /// gain grows by at most 40% (plus one) or falls by at most 30% per pass, so a badly learnt
-    /// sensitivity can not throw it far. (Session 4 let it double or halve: in a pile, where
+    /// One safeguarded Newton step toward `area = target` on the learnt sensitivity, given the
+    /// total fan loss `loss`, for an object the coupled step (`jacobian`) has no diagonal for:
+    /// the gain grows by at most 40% (plus one) or falls by at most 30% per pass, so a badly
+    /// learnt sensitivity can not throw it far. (Session 4 let it double or halve: in a pile, where
     /// each object's area also answers its neighbours' gains, the per-object steps overshot
     /// each other, and the landing of `funnel-36-high` ended 2.6% off; with these bounds and
     /// one more pass, 1.6%.)

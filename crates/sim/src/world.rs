@@ -99,7 +99,8 @@ pub const HOLD_SPEED: f64 = 0.5;
 /// and a held step lets it wander to two before the next update (a hysteresis band). The
 /// coupled correction (`jacobian`) leaves an object anywhere inside its dead zone, some at its
 /// edge, and with a band of one tolerance those drifted out and the resting pile updated again
-/// every few steps, each update kicking it. Measured (session 19, 900 steps, steps 300-900 against
+/// every few steps, each update kicking it. Measured (session 19, with the coupled step's first
+/// bounds, `jacobian::STEP_DOWN` 0.7 and `STEP_UP` 1.4; 900 steps, steps 300-900 against
 /// `off`): `funnel-18-high` evaluates 2.81 -> 2.34 times as much as without volume
 /// preservation, `funnel-36-high` 1.62 -> 1.30, `funnel-36-medium` 1.10 -> 1.04, and their
 /// largest area errors at rest go 0.20% -> 0.40%; a band of three tolerances gives 2.30 and 1.17

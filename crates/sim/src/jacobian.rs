@@ -128,8 +128,8 @@ impl GainSystem {
 
     /// Adds object `row.object`'s row, its diagonal and couplings summed from the shares of its
     /// body primitives (`RowShare`, as their last pass left them). `gain_of` gives another
-    /// object's gain. Returns the row's index.
-    pub fn add_row<'a>(&mut self, mut row: Row, shares: impl Iterator<Item = &'a RowShare>, gain_of: impl Fn(u32) -> f64) -> usize {
+    /// object's gain.
+    pub fn add_row<'a>(&mut self, mut row: Row, shares: impl Iterator<Item = &'a RowShare>, gain_of: impl Fn(u32) -> f64) {
         let r = self.rows.len() as u32;
         let first = self.entries.len();
         let mut diagonal = 0.0;
@@ -152,7 +152,6 @@ impl GainSystem {
             row.step = 0.0;
         }
         self.rows.push(row);
-        r as usize
     }
 
     /// The Gauss-Seidel solve: each row with a diagonal takes the step that zeroes its

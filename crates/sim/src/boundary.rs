@@ -13,7 +13,7 @@
 
 use glam::DVec2;
 
-use crate::state::{ring, Primitives, Seed};
+use crate::state::{Primitives, Seed};
 
 /// One closed boundary loop of an object: `points[start..start+len]` in counter-clockwise order.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,9 +88,9 @@ impl Boundaries {
                     continue;
                 }
                 for k in 0..n {
-                    if s[k].valid() && !s[ring(k + n - 1, n)].valid() {
+                    if s[k].valid() && !s[(k + n - 1) % n].valid() {
                         let mut len = 0;
-                        while s[ring(k + len, n)].valid() {
+                        while s[(k + len) % n].valid() {
                             len += 1;
                         }
                         self.runs.push(Run { prim: i, first: k as u32, len: len as u32, closed: false });
@@ -98,7 +98,7 @@ impl Boundaries {
                 }
             }
             let point = |r: &Run, m: u32| -> DVec2 {
-                let k = ring((r.first + m) as usize, n);
+                let k = ((r.first + m) as usize) % n;
                 prims.pos[r.prim as usize] + axes[k] * seeds[r.prim as usize * n + k].t
             };
             // Stitch open runs: end of a -> start of b, nearest first.
@@ -155,8 +155,8 @@ impl Boundaries {
                     }
                     let steps = if run.closed { run.len } else { run.len - 1 };
                     for m in 0..steps {
-                        let ka = ring((run.first + m) as usize, n);
-                        let kb = ring(ka + 1, n);
+                        let ka = ((run.first + m) as usize) % n;
+                        let kb = (ka + 1) % n;
                         area += 0.5 * seeds[base + ka].t * seeds[base + kb].t * dtheta;
                     }
                     if run.closed {

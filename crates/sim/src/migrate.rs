@@ -11,7 +11,7 @@ use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sampl
 use crate::sector::{Near, Sectors};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
-use crate::obstacle::{Hit, Obstacles};
+use crate::obstacle::Obstacles;
 use crate::root::{migrate_with, Ending, Method};
 use crate::grid::{within_reach, Neighbours};
 use crate::state::{flags, Primitives, Seed, NONE};
@@ -56,48 +56,13 @@ pub struct PrimOut {
     pub gains: Vec<GainTerms>,
     /// Its share of its object's row in the correction passes' Jacobian, from `gains`.
     pub share: RowShare,
-    rays: Rays,
+    near: Vec<u16>,
     /// The changed bulges that may reach a seed (centre, `R^2`), and whether one reaches each
     /// seed where it starts (`Ctx::changed`; reused).
     changed: Vec<(DVec2, f64)>,
     moving: Vec<bool>,
     /// `for_each_contracting`'s member fields (reused).
     weights: Vec<f64>,
-}
-
-/// The obstacles near a primitive and the hits along its seeds' axes, found at centre `at`
-/// and kept while it stays there: the passes of a bulge update and `contact_output` look up
-/// the same rays from the same centre (`funnel-36-high`'s rays were 3% of its step).
-#[derive(Clone, Debug, Default)]
-struct Rays {
-    at: DVec2,
-    radius: f64,
-    /// The segments within the radius of influence, and whether a box wall is as near.
-    segments: Vec<u16>,
-    walls: bool,
-    /// Per seed, its hit for each reach asked (`R` and `R / 2`), once looked up.
-    hits: Vec<[Option<Option<Hit>>; 2]>,
-}
-
-impl Rays {
-    /// `Obstacles::near` from `x` within `r` for `n` seeds, the hits forgotten where the centre moved.
-    fn near(&mut self, obstacles: &Obstacles, x: DVec2, r: f64, n: usize) -> bool {
-        if x != self.at || r != self.radius || self.hits.len() != n {
-            (self.at, self.radius) = (x, r);
-            self.walls = obstacles.near(x, r, &mut self.segments);
-            self.hits.clear();
-            self.hits.resize(n, [None; 2]);
-        }
-        self.walls
-    }
-
-    /// `Obstacles::ray` along seed `k`'s axis `u` within `t_max` (`R` or `R / 2`) from where
-    /// `near` last put the centre.
-    fn hit(&mut self, obstacles: &Obstacles, k: usize, u: DVec2, t_max: f64) -> Option<Hit> {
-        let (at, walls, segments) = (self.at, self.walls, &self.segments);
-        let slot = &mut self.hits[k][(t_max < self.radius) as usize];
-        *slot.get_or_insert_with(|| obstacles.ray(at, u, t_max, walls, segments))
-    }
 }
 
 /// Everything the job reads.
@@ -255,8 +220,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     let r = prims.radius[i];
     let nbrs = ctx.nbrs.of(i);
     let has_obstacles = !ctx.obstacles.is_empty();
-    let near_walls = has_obstacles && out.rays.near(ctx.obstacles, x, r, seeds.len());
-    let check_obstacles = near_walls || !out.rays.segments.is_empty();
+    let near_walls = has_obstacles && ctx.obstacles.near(x, r, &mut out.near);
+    let check_obstacles = near_walls || !out.near.is_empty();
     let mut load = LoadTensor::default();
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
@@ -282,7 +247,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     for (k, seed) in seeds.iter_mut().enumerate() {
         if alone {
             let u = ctx.axes[k];
-            let hit = if check_obstacles { out.rays.hit(ctx.obstacles, k, u, 0.5 * r) } else { None };
+            let hit = if check_obstacles { ctx.obstacles.ray(x, u, 0.5 * r, near_walls, &out.near) } else { None };
             let Some(hit) = hit else {
                 let t = 0.5 * r;
                 let t_eq = if pass == Pass::BulgeFree { t } else { seed.t_eq };
@@ -313,7 +278,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             continue;
         }
         let u = ctx.axes[k];
-        let hit = if check_obstacles { out.rays.hit(ctx.obstacles, k, u, r) } else { None };
+        let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
         let t_hi = hit.map_or(r, |h| h.t);
         let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
         // A root of the primitive's own field and bulges alone, which ride with its centre, is
@@ -409,11 +374,11 @@ pub fn seed_tally(seeds: &[Seed]) -> (u32, bool, f64) {
     let dtheta = std::f64::consts::TAU / n as f64;
     let (mut squashed, mut finite, mut valid, mut area) = (0, true, true, 0.0);
     // one pass; the fans summed as `Boundaries` sums a closed run's, from the first seed on
-    for (s, next) in seeds.iter().zip(seeds.iter().skip(1).chain(&seeds[..1])) {
+    for (k, s) in seeds.iter().enumerate() {
         squashed += s.squashed() as u32;
         finite &= s.t.is_finite() && s.c.is_finite();
         valid &= s.valid();
-        area += 0.5 * s.t * next.t * dtheta;
+        area += 0.5 * s.t * seeds[(k + 1) % n].t * dtheta;
     }
     (squashed, finite, if valid { area } else { f64::NAN })
 }
@@ -473,8 +438,8 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
         out.load = 0.0;
         return;
     }
-    let near_walls = !ctx.obstacles.is_empty() && out.rays.near(ctx.obstacles, x, r, seeds.len());
-    let check_obstacles = near_walls || !out.rays.segments.is_empty();
+    let near_walls = !ctx.obstacles.is_empty() && ctx.obstacles.near(x, r, &mut out.near);
+    let check_obstacles = near_walls || !out.near.is_empty();
     // lists of the contracting objects at the squashed seeds alone: full sector lists cost
     // more to build than the pieces save (callgrind, 240 steps of `funnel-36-high`)
     sectors.build_contracting(prims, ctx.nbrs.of(i), i, x, ctx.axes, |k| if seeds[k].contracted && seeds[k].valid() && seeds[k].c < 0.0 { seeds[k].t } else { f64::NAN }, r);
@@ -484,7 +449,7 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
             continue;
         }
         let u = ctx.axes[k];
-        let wall = if check_obstacles && seed.flags & flags::CLAMPED != 0 { out.rays.hit(ctx.obstacles, k, u, r).map(|h| h.normal) } else { None };
+        let wall = if check_obstacles && seed.flags & flags::CLAMPED != 0 { ctx.obstacles.ray(x, u, r, near_walls, &out.near).map(|h| h.normal) } else { None };
         seed_pieces(ctx, i, seed, u, wall, sectors.list(k, seed.t), out, &mut load);
     }
     out.load = load.largest();
@@ -495,27 +460,6 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn kept_rays_are_the_obstacles_rays_until_the_centre_moves() {
-        let obstacles = Obstacles::from_specs(&[crate::obstacle::ObstacleSpec::Box], DVec2::new(700.0, 700.0));
-        let ax = crate::state::axes(60);
-        let mut rays = Rays::default();
-        for x in [DVec2::new(30.0, 350.0), DVec2::new(30.0, 350.0), DVec2::new(60.0, 20.0)] {
-            assert!(rays.near(&obstacles, x, 80.0, 60), "a box wall is within 80 of {x}");
-            let mut hits = 0;
-            for (k, &u) in ax.iter().enumerate() {
-                for t_max in [80.0, 40.0] {
-                    let fresh = obstacles.ray(x, u, t_max, true, &[]);
-                    let kept = rays.hit(&obstacles, k, u, t_max);
-                    assert_eq!(kept.map(|h| (h.t.to_bits(), h.normal)), fresh.map(|h| (h.t.to_bits(), h.normal)), "seed {k}, reach {t_max}, from {x}");
-                    hits += fresh.is_some() as u32;
-                }
-            }
-            // axes pointing at the near wall hit it, within either reach for some
-            assert!(hits > 10, "{hits} hits from {x}");
-        }
-    }
 
     #[test]
     fn the_load_is_the_load_tensors_largest_eigenvalue() {

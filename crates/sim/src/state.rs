@@ -176,19 +176,6 @@ impl Seed {
     }
 }
 
-/// Seed `k` of a primitive's ring of `n`, for `k < 2 n` (the index past a run's end, or the one
-/// before a seed, `k + n - 1`), without the division of `k % n`: the seed loops ran one a seed
-/// (about 3% of a landing step's instructions in `seed_tally` and `Boundaries` alone).
-#[inline]
-pub fn ring(k: usize, n: usize) -> usize {
-    debug_assert!(k < 2 * n);
-    if k >= n {
-        k - n
-    } else {
-        k
-    }
-}
-
 /// The fixed seed axes `u_k = (cos 2 pi k / N, sin 2 pi k / N)` (paper, section 2.2).
 pub fn axes(n: usize) -> Vec<DVec2> {
     (0..n)
@@ -197,18 +184,4 @@ pub fn axes(n: usize) -> Vec<DVec2> {
             DVec2::new(a.cos(), a.sin())
         })
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::ring;
-
-    #[test]
-    fn ring_is_the_remainder_below_twice_the_count() {
-        for n in [1, 12, 60] {
-            for k in 0..2 * n {
-                assert_eq!(ring(k, n), k % n, "k {k}, n {n}");
-            }
-        }
-    }
 }

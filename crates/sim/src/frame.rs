@@ -54,6 +54,10 @@ pub struct PhaseTimes {
     pub boundary: f64,
     /// Sites, bulge placement and the controller (the seed passes count under `migrate`).
     pub volume: f64,
+    /// The bulge update as a whole (see `World::surface`): its seed passes (the bulge-free
+    /// pass, the pass with the new bulges, the corrections; also counted under `migrate`), the
+    /// contact pieces after them, the neighbour lists and `volume`. 0 in a step without one.
+    pub update: f64,
 }
 
 /// Figures of the last step.
@@ -65,6 +69,8 @@ pub struct StepMetrics {
     pub phase_ms: PhaseTimes,
     /// Field evaluations by the root finder over the whole step.
     pub field_evals: u64,
+    /// Of `field_evals`, those of the bulge update's passes (`PhaseTimes::update`).
+    pub update_evals: u64,
     /// Seed migrations over the whole step (seeds x substeps, less the kept ones).
     pub seed_migrations: u64,
     /// Seed updates that kept the seed's root instead of migrating it: a rigid root in a substep

@@ -575,12 +575,15 @@ impl World {
     /// root is rigid keeps it (see `migrate`).
     fn surface(&mut self, bulge_update: bool, track: f64, substep: bool, m: &mut StepMetrics) {
         if bulge_update {
+            let (t, evals) = (Instant::now(), m.field_evals);
             self.prims.truncate(self.bodies);
             self.bulge_sites.clear();
             self.neighbours(m);
             self.migrate(Pass::BulgeFree, Subset::All, track, substep, false, m);
             self.place_bulges(track, m);
             self.contact_outputs(m);
+            m.phase_ms.update += ms(t);
+            m.update_evals += m.field_evals - evals;
         } else {
             self.neighbours(m);
             let pass = if self.prims.len() > self.bodies { Pass::WithBulges } else { Pass::BulgeFree };

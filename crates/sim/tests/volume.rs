@@ -219,8 +219,15 @@ fn a_resting_pile_holds_its_bulges_within_tolerance() {
         s.volume.mode = mode;
         let mut w = world(&s);
         let (mut held_landing, mut held, mut evals, mut worst) = (0, 0, Vec::new(), 0.0f64);
+        let mut update_evals = 0;
         for step in 0..900 {
             let m = *w.step();
+            // the update's share of the step: none where the step holds (or has no update)
+            assert!(m.update_evals <= m.field_evals && m.phase_ms.update <= m.step_ms, "step {step}: {m:?}");
+            if m.bulges_held {
+                assert_eq!((m.update_evals, m.phase_ms.update), (0, 0.0), "step {step} held");
+            }
+            update_evals += m.update_evals;
             if step < 240 {
                 held_landing += m.bulges_held as u32;
             } else {
@@ -230,10 +237,12 @@ fn a_resting_pile_holds_its_bulges_within_tolerance() {
             }
         }
         evals.sort_unstable();
-        (held_landing, held, evals[evals.len() / 2], worst)
+        (held_landing, held, evals[evals.len() / 2], worst, update_evals)
     };
-    let (landing, held, evals, worst) = run(VolumeMode::Controlled);
-    let (_, held_off, evals_off, _) = run(VolumeMode::Off);
+    let (landing, held, evals, worst, update_evals) = run(VolumeMode::Controlled);
+    let (_, held_off, evals_off, _, update_evals_off) = run(VolumeMode::Off);
+    assert_eq!(update_evals_off, 0, "no bulge update without volume preservation");
+    assert!(update_evals > 100_000, "the landing's updates evaluate: {update_evals} in 900 steps");
     assert_eq!(landing, 0, "no step holds while the pile lands");
     assert_eq!(held_off, 0, "nothing to hold without volume preservation");
     assert!(held >= 330, "{held} of 660 resting steps held");

@@ -29,6 +29,7 @@ pub mod scene_file;
 pub mod sector;
 pub mod state;
 pub mod state_file;
+mod tasks;
 pub mod volume;
 pub mod world;
 

@@ -80,6 +80,7 @@ use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Sit
 use crate::scene_file::{validate, SceneError};
 use crate::sector::Sectors;
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
+use crate::tasks;
 
 /// Bound on `(h omega)^2 + 2 h gamma` of a substep (3/4 of the stability limit 4 of symplectic
 /// Euler with explicit damping): the damping bound `n_damp` of `choose_substeps`.
@@ -174,6 +175,8 @@ pub struct World {
     pub(crate) outs: Vec<PrimOut>,
     /// Sector lists' scratch, one per migration task.
     pub(crate) sectors: Vec<Sectors>,
+    /// The ranges of body primitives of a pass's tasks (`tasks::cut`).
+    task_bounds: Vec<usize>,
     pub(crate) forces: Vec<DVec2>,
     /// The implicit solve's couplings and velocity changes (`solver.implicit`; buffers reused).
     couplings: Couplings,
@@ -327,6 +330,7 @@ impl World {
             nbrs_other: Neighbours::default(),
             outs: vec![PrimOut::default(); bodies],
             sectors: Vec::new(),
+            task_bounds: Vec::new(),
             forces: vec![DVec2::ZERO; bodies],
             couplings: Couplings::default(),
             dv: Vec::new(),
@@ -763,9 +767,13 @@ impl World {
         m.phase_ms.migrate += ms(t);
     }
 
-    /// Runs `job` on the body primitives in parallel: tasks of `per` primitives, each with one
-    /// sector scratch (its buffers settle at the largest neighbourhood of its primitives instead
-    /// of growing per primitive). Each primitive writes only its own seeds and output.
+    /// Runs `job` on the body primitives in parallel: tasks of consecutive primitives cut to
+    /// about equal work (`tasks`), each with one sector scratch (its buffers settle at the
+    /// largest neighbourhood of its primitives instead of growing per primitive). Each primitive
+    /// writes only its own seeds and output. A pass over every primitive weighs each by what
+    /// its last migration did (evaluations and seeds migrated, plus its fixed share), one over a
+    /// subset by whether it is in it: cut by length, the pile's primitives bunched in one or
+    /// two tasks and the landing's correction passes ran on one thread (session 21).
     fn each_body(&mut self, job: Job, track: f64, reuse: bool, pieces: bool) {
         let ctx = Ctx {
             prims: &self.prims,
@@ -784,19 +792,27 @@ impl World {
             gains: self.fade_controlled > 0.0 && matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }),
         };
         let n = self.n_seeds;
-        let per = self.bodies.div_ceil(8 * self.threads).clamp(1, 64);
-        let tasks = self.bodies.div_ceil(per);
-        if self.sectors.len() < tasks {
-            self.sectors.resize_with(tasks, Default::default);
+        let (affected, outs) = (&self.affected, &mut self.outs);
+        // about eight tasks a thread (a pass over every primitive: ranges of at most 64 primitives)
+        let tasks = match job {
+            _ if self.threads == 1 => 1,
+            Job::Migrate { subset: Subset::All, .. } => self.bodies.div_ceil(self.bodies.div_ceil(8 * self.threads).clamp(1, 64)),
+            _ => 8 * self.threads,
+        };
+        match job {
+            Job::Migrate { subset: Subset::All, .. } => tasks::cut(&mut self.task_bounds, self.bodies, tasks, |i| 8 + outs[i].evals as u64 + (n as u64 - outs[i].kept as u64)),
+            Job::Migrate { .. } => tasks::cut(&mut self.task_bounds, self.bodies, tasks, |i| affected[i] as u64),
+            Job::Pieces => tasks::cut(&mut self.task_bounds, self.bodies, tasks, |i| outs[i].pieces_due as u64),
         }
-        let seeds = &mut self.seeds;
-        let outs = &mut self.outs;
-        let sectors = &mut self.sectors[..tasks];
-        let affected = &self.affected;
+        let bounds = &self.task_bounds;
+        if self.sectors.len() < bounds.len() - 1 {
+            self.sectors.resize_with(bounds.len() - 1, Default::default);
+        }
+        let (seeds, sectors) = (&mut self.seeds, &mut self.sectors);
         self.pool.install(|| {
-            seeds.par_chunks_mut(n * per).zip(outs.par_chunks_mut(per)).zip(sectors.par_iter_mut()).enumerate().for_each(|(c, ((s, o), sc))| {
+            tasks::run(bounds, n, seeds, outs, sectors, &|first, s: &mut [Seed], o: &mut [PrimOut], sc: &mut Sectors| {
                 for (k, (s, o)) in s.chunks_mut(n).zip(o.iter_mut()).enumerate() {
-                    let i = c * per + k;
+                    let i = first + k;
                     match job {
                         Job::Migrate { pass, subset } if subset == Subset::All || affected[i] => migrate_primitive(&ctx, i, s, o, sc, pass),
                         Job::Pieces if o.pieces_due => contact_output(&ctx, i, s, o, sc),

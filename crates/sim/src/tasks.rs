@@ -9,10 +9,15 @@
 
 /// Cuts `0..len` into at most `tasks` consecutive ranges of about equal total `weight`
 /// (ranges holding no weight are merged into their neighbours): `bounds` gets the ranges'
-/// starts and, last, `len`. With no weight at all it holds `[0, len]`.
+/// starts and, last, `len`. With one task, or no weight at all, it holds `[0, len]` (one task
+/// weighs nothing).
 pub(crate) fn cut(bounds: &mut Vec<usize>, len: usize, tasks: usize, weight: impl Fn(usize) -> u64) {
     bounds.clear();
     bounds.push(0);
+    if tasks <= 1 {
+        bounds.push(len);
+        return;
+    }
     let total: u64 = (0..len).map(&weight).sum();
     let tasks = (tasks as u64).clamp(1, total.max(1));
     let (mut acc, mut next) = (0u64, 1u64);
@@ -64,6 +69,8 @@ mod tests {
         cut(&mut b, 10, 8, |i| (i == 3 || i == 7) as u64);
         assert_eq!(b, vec![0, 4, 10]);
         cut(&mut b, 10, 8, |_| 0);
+        assert_eq!(b, vec![0, 10]);
+        cut(&mut b, 10, 1, |_| panic!("one task weighs nothing"));
         assert_eq!(b, vec![0, 10]);
         cut(&mut b, 0, 8, |_| 1);
         assert_eq!(b, vec![0, 0]);

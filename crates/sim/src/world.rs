@@ -793,7 +793,8 @@ impl World {
         };
         let n = self.n_seeds;
         let (affected, outs) = (&self.affected, &mut self.outs);
-        // about eight tasks a thread (a pass over every primitive: ranges of at most 64 primitives)
+        // about eight tasks a thread (a pass over every primitive: ranges of at most 64
+        // primitives), one on one thread (cut without weighing)
         let tasks = match job {
             _ if self.threads == 1 => 1,
             Job::Migrate { subset: Subset::All, .. } => self.bodies.div_ceil(self.bodies.div_ceil(8 * self.threads).clamp(1, 64)),

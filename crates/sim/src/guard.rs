@@ -9,6 +9,7 @@
 use glam::DVec2;
 use rayon::prelude::*;
 
+use crate::migrate::lone_seed;
 use crate::state::{Primitives, Seed};
 use crate::volume::Controllers;
 use crate::world::World;
@@ -58,7 +59,10 @@ pub struct GuardEvent {
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Snapshot {
     prims: Primitives,
+    /// The seeds of the body primitives that were not `lone` (`PrimOut::lone`; theirs are
+    /// `lone_seed`, made again on a rollback), at their places in the seed array.
     seeds: Vec<Seed>,
+    lone: Vec<bool>,
     loads: Vec<f64>,
     tally: Vec<(u32, bool, f64)>,
     core_rate: Vec<f64>,
@@ -69,7 +73,9 @@ pub(crate) struct Snapshot {
 impl World {
     pub(crate) fn take_snapshot(&self, s: &mut Snapshot) {
         s.prims.clone_from(&self.prims);
-        copy_seeds(&mut s.seeds, &self.seeds);
+        s.lone.clear();
+        s.lone.extend(self.outs.iter().map(|o| o.lone));
+        copy_seeds(&mut s.seeds, &self.seeds, self.n_seeds, &s.lone);
         s.loads.clear();
         s.loads.extend(self.outs.iter().map(|o| o.load));
         s.tally.clear();
@@ -81,10 +87,15 @@ impl World {
 
     pub(crate) fn restore_snapshot(&mut self, s: &Snapshot) {
         self.prims.clone_from(&s.prims);
-        copy_seeds(&mut self.seeds, &s.seeds);
-        for ((o, &l), &(q, f, a)) in self.outs.iter_mut().zip(&s.loads).zip(&s.tally) {
+        let n = self.n_seeds;
+        copy_seeds(&mut self.seeds, &s.seeds, n, &s.lone);
+        for (i, ((o, &l), &(q, f, a))) in self.outs.iter_mut().zip(&s.loads).zip(&s.tally).enumerate() {
             o.load = l;
             (o.squashed, o.finite, o.fan_area) = (q, f, a);
+            o.lone = s.lone[i];
+            if o.lone {
+                self.seeds[i * n..(i + 1) * n].fill(lone_seed(self.prims.radius[i]));
+            }
         }
         self.core_rate.clone_from(&s.core_rate);
         self.controllers.clone_from(&s.controllers);
@@ -117,12 +128,51 @@ impl World {
     }
 }
 
-/// `dst` becomes a copy of `src`, copied in parallel chunks on the current rayon pool (a rain of
-/// 4,000 blobs has 240,000 seeds, 13 MB: copied in one thread, 1.5 ms of its 30 ms falling
-/// step).
-fn copy_seeds(dst: &mut Vec<Seed>, src: &[Seed]) {
-    let keep = dst.len().min(src.len());
-    dst.truncate(keep);
-    dst.extend_from_slice(&src[keep..]);
-    dst[..keep].par_chunks_mut(SEEDS_PER_JOB).zip(src[..keep].par_chunks(SEEDS_PER_JOB)).for_each(|(d, s)| d.copy_from_slice(s));
+/// `dst` becomes a copy of `src` but for the seeds of the `lone` primitives (`n` seeds each),
+/// copied in parallel chunks on the current rayon pool (a rain of 4,000 blobs has 240,000
+/// seeds, 11.5 MB: copied in one thread, 1.5 ms of its 30 ms falling step; most of a falling
+/// rain's primitives are lone).
+fn copy_seeds(dst: &mut Vec<Seed>, src: &[Seed], n: usize, lone: &[bool]) {
+    dst.resize(src.len(), Seed::default());
+    let per = (SEEDS_PER_JOB / n.max(1)).max(1);
+    dst.par_chunks_mut(per * n).zip(src.par_chunks(per * n)).zip(lone.par_chunks(per)).for_each(|((d, s), lone)| {
+        for ((d, s), &lone) in d.chunks_mut(n).zip(s.chunks(n)).zip(lone) {
+            if !lone {
+                d.copy_from_slice(s);
+            }
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::WorldOptions;
+
+    #[test]
+    fn a_rollback_makes_the_lone_seeds_again_to_the_bit() {
+        // a falling rain: most blobs are lone (their seeds are not copied), a few are not
+        let scene = crate::embedded::embedded("rain-250").unwrap().unwrap();
+        let mut w = World::new(&scene, WorldOptions { threads: 2, seeds: None }).unwrap();
+        for _ in 0..30 {
+            w.step();
+        }
+        let lone = w.outs.iter().filter(|o| o.lone).count();
+        assert!(lone > 100 && lone < w.bodies, "{lone} of {} lone", w.bodies);
+        let (seeds, flags) = (w.seeds.clone(), w.outs.iter().map(|o| o.lone).collect::<Vec<_>>());
+        let mut s = Snapshot::default();
+        w.take_snapshot(&mut s);
+        w.step();
+        assert_ne!(w.seeds, seeds, "the step moved some seeds");
+        // whatever the failed step left (here: nothing of it), every seed comes back
+        w.seeds.fill(Seed::default());
+        w.restore_snapshot(&s);
+        let same = w.seeds.iter().zip(&seeds).all(|(a, b)| format!("{a:?}") == format!("{b:?}"));
+        assert!(same, "the seeds are restored to the bit");
+        assert_eq!(w.outs.iter().map(|o| o.lone).collect::<Vec<_>>(), flags);
+        // and a lone primitive's seeds are the lone circle's
+        let i = flags.iter().position(|&l| l).unwrap();
+        let n = w.n_seeds;
+        assert!(w.seeds[i * n..(i + 1) * n].iter().all(|s| format!("{s:?}") == format!("{:?}", lone_seed(w.prims.radius[i]))));
+    }
 }

@@ -50,6 +50,11 @@ pub struct PrimOut {
     pub fan_area: f64,
     /// Whether the last migration left the contact pieces to `contact_output`.
     pub pieces_due: bool,
+    /// Whether every seed holds `lone_seed`: a bulge-free pass found the primitive alone with
+    /// no obstacle within reach, and nothing moved its seeds since (`World::set_motion` clears
+    /// it, the guard's rollback restores it with the seeds). A later pass that finds it so again
+    /// has nothing to write, and the guard's snapshot nothing to copy.
+    pub lone: bool,
     /// Per seed, the gain terms at its root (`field::GainTerms`), as the passes of the bulge
     /// update that ask for them (`Ctx::gains`) left them; empty after a bulge-free pass (no
     /// bulge reaches any seed there).
@@ -226,6 +231,17 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
     let alone = prims.strength[i] == 1.0 && is_alone(prims, nbrs, i);
+    let was_lone = std::mem::take(&mut out.lone);
+    if alone && !check_obstacles && was_lone {
+        // every seed already holds the fixed point this pass would write, and its tally
+        if pass == Pass::BulgeFree {
+            out.gains.clear();
+            out.share.clear();
+        }
+        out.lone = true;
+        out.pieces_due = false;
+        return;
+    }
     // in a pass of the bulge update, a seed migrates only where a changed bulge reaches it
     // (`Ctx::changed`): `out.moving` marks those seeds (a primitive alone places all of its own)
     let selective = !ctx.changed.is_empty() && !alone;
@@ -249,11 +265,11 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let u = ctx.axes[k];
             let hit = if check_obstacles { ctx.obstacles.ray(x, u, 0.5 * r, near_walls, &out.near) } else { None };
             let Some(hit) = hit else {
-                let t = 0.5 * r;
-                let t_eq = if pass == Pass::BulgeFree { t } else { seed.t_eq };
                 // the root of its own field alone, and so of its own terms (it has no bulges)
-                let f = flags::VALID | flags::RIGID;
-                *seed = Seed { t, t0: if pass == Pass::BulgeFree { t } else { seed.t0 }, t_eq, c: 0.0, flags: f | rigid0(pass, f, seed.flags), evals: 0, dominated_by: NONE, c_obstacle: 0.0, contracted: false };
+                *seed = match pass {
+                    Pass::BulgeFree => lone_seed(r),
+                    Pass::WithBulges => Seed { t0: seed.t0, t_eq: seed.t_eq, flags: (lone_seed(r).flags & !flags::RIGID0) | (seed.flags & flags::RIGID0), ..lone_seed(r) },
+                };
                 continue;
             };
             let t = hit.t;
@@ -355,6 +371,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         }
     }
     out.pieces_due = !ctx.pieces && !alone;
+    // a bulge-free pass writes the whole fixed point; a pass with bulges keeps `t0` and `t_eq`,
+    // which hold it if they did
+    out.lone = alone && !check_obstacles && (pass == Pass::BulgeFree || was_lone);
     if ctx.gains {
         out.share.sum(seeds, &out.gains);
     }
@@ -364,6 +383,14 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     out.edges.dedup();
     out.fuse.sort_unstable();
     out.fuse.dedup();
+}
+
+/// A seed of a primitive of strength 1 alone, with no obstacle within reach, after a bulge-free
+/// pass: where its own field is `Iso`, `f(q) = 1/2` at `q = 1/4`, `t = R / 2` (valid, rigid in
+/// both passes, no contraction).
+pub fn lone_seed(r: f64) -> Seed {
+    let t = 0.5 * r;
+    Seed { t, t0: t, t_eq: t, c: 0.0, flags: flags::VALID | flags::RIGID | flags::RIGID0, evals: 0, dominated_by: NONE, c_obstacle: 0.0, contracted: false }
 }
 
 /// A primitive's seeds flagged squashed, whether all their distances and contractions are

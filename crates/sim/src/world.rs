@@ -669,6 +669,7 @@ impl World {
         for s in &mut self.seeds[i * self.n_seeds..(i + 1) * self.n_seeds] {
             s.flags &= !crate::state::flags::KEPT_ROOTS;
         }
+        self.outs[i].lone = false;
         true
     }
 

@@ -772,7 +772,8 @@ impl World {
     /// about equal work (`tasks`), each with one sector scratch (its buffers settle at the
     /// largest neighbourhood of its primitives instead of growing per primitive). Each primitive
     /// writes only its own seeds and output. A pass over every primitive weighs each by what
-    /// its last migration did (evaluations and seeds migrated, plus its fixed share), one over a
+    /// its last migration did (evaluations and seeds migrated, plus its fixed share; a lone one,
+    /// whose pass writes nothing, next to nothing), one over a
     /// subset by whether it is in it: cut by length, the pile's primitives bunched in one or
     /// two tasks and the landing's correction passes ran on one thread (session 21).
     fn each_body(&mut self, job: Job, track: f64, reuse: bool, pieces: bool) {
@@ -802,7 +803,7 @@ impl World {
             _ => 8 * self.threads,
         };
         match job {
-            Job::Migrate { subset: Subset::All, .. } => tasks::cut(&mut self.task_bounds, self.bodies, tasks, |i| 8 + outs[i].evals as u64 + (n as u64 - outs[i].kept as u64)),
+            Job::Migrate { subset: Subset::All, .. } => tasks::cut(&mut self.task_bounds, self.bodies, tasks, |i| if outs[i].lone { 1 } else { 8 + outs[i].evals as u64 + (n as u64 - outs[i].kept as u64) }),
             Job::Migrate { .. } => tasks::cut(&mut self.task_bounds, self.bodies, tasks, |i| affected[i] as u64),
             Job::Pieces => tasks::cut(&mut self.task_bounds, self.bodies, tasks, |i| outs[i].pieces_due as u64),
         }

@@ -81,9 +81,11 @@ impl Grid {
 /// index) so that the primitives of one object are contiguous.
 ///
 /// The lists are Verlet lists: built with a skin (`|x_i - x_j| < R_i + R_j + skin`), they hold
-/// every pair within reach for as long as the primitives are the same ones (count, radii and
-/// objects, which set the order) and none has moved more than half the skin since
-/// ([`Neighbours::still_valid`]), so most substeps reuse them. Every user either skips the
+/// every pair within reach for as long as the primitives are the same ones (count and radii)
+/// and none has moved more than half the skin since ([`Neighbours::validity`]), so most
+/// substeps reuse them; where only objects changed (a fusion or a split: the order), the lists
+/// that hold a primitive of a changed object are sorted again ([`Neighbours::resort`]) instead
+/// of built again. Every user either skips the
 /// pairs out of reach (their fields and forces are exactly zero there) or tests
 /// [`within_reach`], so the step has the same bits as with lists rebuilt every substep.
 #[derive(Clone, Debug, Default)]
@@ -99,6 +101,20 @@ pub struct Neighbours {
     built_object: Vec<u32>,
     built_owners: usize,
     skin: f64,
+    /// Per primitive, whether its object changed (`resort`'s scratch).
+    changed: Vec<bool>,
+}
+
+/// What lists built for earlier centres, radii and objects are worth now ([`Neighbours::validity`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Validity {
+    /// They hold every pair within reach, in order.
+    Valid,
+    /// They hold every pair within reach, and some primitives changed object: sorted again
+    /// ([`Neighbours::resort`]), they are in order.
+    Resort,
+    /// They must be built again.
+    Rebuild,
 }
 
 /// The lists' skin, as a fraction of the largest radius of influence: a wider skin rebuilds
@@ -127,11 +143,20 @@ impl Neighbours {
     }
 
     /// Whether the lists still hold every pair within reach (see [`Neighbours`]) for the first
-    /// `owners` of these primitives. A move common to all of them changes no distance: each
-    /// displacement is taken relative to the centre of the box that bounds them all (a rain
-    /// falling together keeps its lists), and then none may exceed half the skin.
-    pub fn still_valid(&self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize) -> bool {
-        if owners != self.built_owners || centres.len() != self.built_pos.len() || radii != &self.built_radius[..] || objects != &self.built_object[..] {
+    /// `owners` of these primitives, and in order. A move common to all of them changes no
+    /// distance: each displacement is taken relative to the centre of the box that bounds them
+    /// all (a rain falling together keeps its lists), and then none may exceed half the skin.
+    pub fn validity(&self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize) -> Validity {
+        let holds = self.hold_every_pair(centres, radii, owners);
+        match (holds, objects == &self.built_object[..]) {
+            (false, _) => Validity::Rebuild,
+            (true, true) => Validity::Valid,
+            (true, false) => Validity::Resort,
+        }
+    }
+
+    fn hold_every_pair(&self, centres: &[DVec2], radii: &[f64], owners: usize) -> bool {
+        if owners != self.built_owners || centres.len() != self.built_pos.len() || radii != &self.built_radius[..] {
             return false;
         }
         let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
@@ -144,6 +169,24 @@ impl Neighbours {
         let half = 0.5 * self.skin * (1.0 - 1e-9);
         // (a NaN centre fails the comparison: the lists are rebuilt)
         centres.iter().zip(&self.built_pos).all(|(&c, &b)| (c - b - common).length_squared() < half * half)
+    }
+
+    /// Sorts again by (object, index) each list that holds a primitive whose object is not the
+    /// one the lists were built or last sorted for (`Validity::Resort`): the same lists a
+    /// rebuild from the same centres would make, for far less than a search of the grid (most
+    /// of a falling rain's rebuilds were for a fusion somewhere).
+    pub fn resort(&mut self, objects: &[u32]) {
+        self.changed.clear();
+        self.changed.extend(objects.iter().zip(&self.built_object).map(|(a, b)| a != b));
+        let (changed, list) = (&self.changed, &mut self.list);
+        for w in self.start.windows(2) {
+            let l = &mut list[w[0] as usize..w[1] as usize];
+            if l.iter().any(|&j| changed[j as usize]) {
+                // (object, index) packed into one key, as `rebuild` sorts them (unique keys)
+                l.sort_unstable_by_key(|&j| (objects[j as usize] as u64) << 32 | j as u64);
+            }
+        }
+        self.built_object.copy_from_slice(objects);
     }
 
     /// Rebuilds the lists of the first `owners` primitives (those that carry seeds; bulges
@@ -242,14 +285,14 @@ mod tests {
         g.rebuild(&centres, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0 + skin);
         let mut nb = Neighbours::default();
         nb.rebuild(&g, &centres, &radii, &objects, 300, skin);
-        assert!(nb.still_valid(&centres, &radii, &objects, 300));
+        assert_eq!(nb.validity(&centres, &radii, &objects, 300), Validity::Valid);
         // all of them move three skins together, and each up to 0.45 skin in a direction of
         // its own
         for c in centres.iter_mut() {
             let a = next() * std::f64::consts::TAU;
             *c += DVec2::new(3.0 * skin, -2.0 * skin) + DVec2::new(a.cos(), a.sin()) * (0.45 * skin * next());
         }
-        assert!(nb.still_valid(&centres, &radii, &objects, 300));
+        assert_eq!(nb.validity(&centres, &radii, &objects, 300), Validity::Valid);
         let (mut held, mut extra) = (0, 0);
         for i in 0..300 {
             let list = nb.of(i);
@@ -263,16 +306,46 @@ mod tests {
             extra += list.len();
         }
         assert!(extra > held, "the skin lists pairs out of reach too");
-        // one primitive past half the skin, a changed object or radius, another count: rebuild
+        // one primitive past half the skin, a changed radius, another count: rebuild
         let mut moved = centres.clone();
         moved[17] += DVec2::new(2.0 * skin, 0.0);
-        assert!(!nb.still_valid(&moved, &radii, &objects, 300));
-        let mut relabelled = objects.clone();
-        relabelled[3] = 99;
-        assert!(!nb.still_valid(&centres, &radii, &relabelled, 300));
+        assert_eq!(nb.validity(&moved, &radii, &objects, 300), Validity::Rebuild);
         let mut grown = radii.clone();
         grown[5] += 1.0;
-        assert!(!nb.still_valid(&centres, &grown, &objects, 300));
-        assert!(!nb.still_valid(&centres[..299], &radii[..299], &objects[..299], 299));
+        assert_eq!(nb.validity(&centres, &grown, &objects, 300), Validity::Rebuild);
+        assert_eq!(nb.validity(&centres[..299], &radii[..299], &objects[..299], 299), Validity::Rebuild);
+        // a changed object: sort again, and the lists hold the same pairs in the new order
+        let mut relabelled = objects.clone();
+        relabelled[3] = 99;
+        relabelled[200] = 0;
+        assert_eq!(nb.validity(&centres, &radii, &relabelled, 300), Validity::Resort);
+        let before: Vec<Vec<u32>> = (0..300).map(|i| nb.of(i).to_vec()).collect();
+        nb.resort(&relabelled);
+        assert_eq!(nb.validity(&centres, &radii, &relabelled, 300), Validity::Valid);
+        let mut resorted = 0;
+        for i in 0..300 {
+            let list = nb.of(i);
+            assert!(list.windows(2).all(|w| (relabelled[w[0] as usize], w[0]) < (relabelled[w[1] as usize], w[1])), "sorted by the new (object, index)");
+            let (mut a, mut b) = (list.to_vec(), before[i].clone());
+            a.sort_unstable();
+            b.sort_unstable();
+            assert_eq!(a, b, "the same pairs");
+            resorted += (list != &before[i][..]) as usize;
+        }
+        assert!(resorted > 0, "some lists changed order");
+        // as a rebuild from the centres the lists were built for would make them
+        let mut built = centres.clone();
+        let mut s2 = 987654321u64;
+        let mut next2 = || {
+            s2 = s2.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s2 >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for c in built.iter_mut() {
+            *c = DVec2::new(next2() * 700.0, next2() * 700.0);
+        }
+        let mut fresh = Neighbours::default();
+        g.rebuild(&built, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0 + skin);
+        fresh.rebuild(&g, &built, &radii, &relabelled, 300, skin);
+        assert_eq!((&fresh.start, &fresh.list), (&nb.start, &nb.list));
     }
 }

@@ -65,7 +65,7 @@ use crate::boundary::Boundaries;
 use crate::closing::ClosingSpeeds;
 use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
 use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics, SubstepBounds};
-use crate::grid::{within_reach, Grid, Neighbours, SKIN};
+use crate::grid::{within_reach, Grid, Neighbours, Validity, SKIN};
 use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
 use crate::implicit::Couplings;
 use crate::jacobian::{GainSystem, Row};
@@ -730,7 +730,10 @@ impl World {
             std::mem::swap(&mut self.nbrs, &mut self.nbrs_other);
         }
         let prims = &self.prims;
-        if !self.nbrs.still_valid(&prims.pos, &prims.radius, &prims.object, self.bodies) {
+        let validity = self.nbrs.validity(&prims.pos, &prims.radius, &prims.object, self.bodies);
+        if validity == Validity::Resort {
+            self.nbrs.resort(&prims.object);
+        } else if validity == Validity::Rebuild {
             let r_max = prims.radius.iter().copied().fold(0.0, f64::max);
             let skin = SKIN * r_max;
             let margin = DVec2::splat(r_max);

@@ -323,14 +323,14 @@ mod tests {
         nb.resort(&relabelled);
         assert_eq!(nb.validity(&centres, &radii, &relabelled, 300), Validity::Valid);
         let mut resorted = 0;
-        for i in 0..300 {
+        for (i, old) in before.iter().enumerate() {
             let list = nb.of(i);
             assert!(list.windows(2).all(|w| (relabelled[w[0] as usize], w[0]) < (relabelled[w[1] as usize], w[1])), "sorted by the new (object, index)");
-            let (mut a, mut b) = (list.to_vec(), before[i].clone());
+            let (mut a, mut b) = (list.to_vec(), old.clone());
             a.sort_unstable();
             b.sort_unstable();
             assert_eq!(a, b, "the same pairs");
-            resorted += (list != &before[i][..]) as usize;
+            resorted += (list != &old[..]) as usize;
         }
         assert!(resorted > 0, "some lists changed order");
         // as a rebuild from the centres the lists were built for would make them

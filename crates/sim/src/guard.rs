@@ -175,4 +175,25 @@ mod tests {
         let n = w.n_seeds;
         assert!(w.seeds[i * n..(i + 1) * n].iter().all(|s| format!("{s:?}") == format!("{:?}", lone_seed(w.prims.radius[i]))));
     }
+
+    #[test]
+    fn a_lone_primitives_pass_that_writes_nothing_leaves_the_bits_of_one_that_writes_all() {
+        // the same falling rain twice, one forgetting after every step that any primitive is
+        // lone (so that every pass writes every seed and its tally)
+        let scene = crate::embedded::embedded("rain-250").unwrap().unwrap();
+        let mut kept = World::new(&scene, WorldOptions { threads: 2, seeds: None }).unwrap();
+        let mut written = World::new(&scene, WorldOptions { threads: 2, seeds: None }).unwrap();
+        let mut lone = 0;
+        for step in 0..120 {
+            kept.step();
+            lone += kept.outs.iter().filter(|o| o.lone).count();
+            for o in &mut written.outs {
+                o.lone = false;
+            }
+            written.step();
+            assert_eq!(kept.state_hash(), written.state_hash(), "step {step}");
+            assert!(kept.seeds == written.seeds, "step {step}: every seed field");
+        }
+        assert!(lone > 120 * 100, "{lone} lone primitive-steps");
+    }
 }

@@ -156,8 +156,17 @@ impl Neighbours {
     }
 
     fn hold_every_pair(&self, centres: &[DVec2], radii: &[f64], owners: usize) -> bool {
+        // half the skin, less a hair for the rounding of the distances
+        let half = 0.5 * self.skin * (1.0 - 1e-9);
+        // (a NaN centre fails the comparison: the lists are rebuilt)
+        self.largest_move2(centres, radii, owners).is_some_and(|d2| d2 < half * half)
+    }
+
+    /// The square of the largest move of these primitives since the lists were built, relative
+    /// to the centre of the box that bounds every move; `None` where they are not the same ones.
+    fn largest_move2(&self, centres: &[DVec2], radii: &[f64], owners: usize) -> Option<f64> {
         if owners != self.built_owners || centres.len() != self.built_pos.len() || radii != &self.built_radius[..] {
-            return false;
+            return None;
         }
         let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
         for (&c, &b) in centres.iter().zip(&self.built_pos) {
@@ -165,10 +174,87 @@ impl Neighbours {
             hi = hi.max(c - b);
         }
         let common = 0.5 * (lo + hi);
-        // half the skin, less a hair for the rounding of the distances
-        let half = 0.5 * self.skin * (1.0 - 1e-9);
-        // (a NaN centre fails the comparison: the lists are rebuilt)
-        centres.iter().zip(&self.built_pos).all(|(&c, &b)| (c - b - common).length_squared() < half * half)
+        Some(centres.iter().zip(&self.built_pos).map(|(&c, &b)| (c - b - common).length_squared()).fold(0.0, |a: f64, x| if x > a || x.is_nan() { x } else { a }))
+    }
+
+    /// The skin these lists have left for these primitives, in order (`Validity::Valid`): every
+    /// pair within `R_i + R_j + slack` is listed, `slack = skin - 2 d` with `d` the largest
+    /// move since the build (two primitives each `d` nearer); `None` where that is not so.
+    pub fn slack(&self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize) -> Option<f64> {
+        if objects != &self.built_object[..] {
+            return None;
+        }
+        let d = self.largest_move2(centres, radii, owners)?.sqrt();
+        let slack = (self.skin - 2.0 * d) * (1.0 - 1e-9);
+        (slack > 0.0).then_some(slack)
+    }
+
+    /// Lists for `owners` body primitives and the bulges after them (`centres[owners..]`, which
+    /// own no list): each body's list in `bodies` (the bulge-free lists, holding every pair
+    /// within `R_i + R_j + skin`: `skin` from their `slack`) merged in (object, index) order
+    /// with the bulges within `R_i + R_b + skin` found in `bulge_grid` (the bulges' centres
+    /// alone, cells of at least `2 R_max + skin`). The lists a rebuild with this skin would
+    /// make but for pairs out of that reach (every user skips those): most of a rebuild's
+    /// search is of the bodies, whose pairs the bulge-free lists already hold. In parallel
+    /// chunks joined in order, as `rebuild`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn merge_bulges(&mut self, bodies: &Neighbours, bulge_grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64) {
+        let chunks = owners.div_ceil(CHUNK);
+        if self.parts.len() < chunks {
+            self.parts.resize_with(chunks, Default::default);
+        }
+        let key = |j: u32| (objects[j as usize] as u64) << 32 | j as u64;
+        self.parts[..chunks].par_iter_mut().enumerate().for_each(|(c, (list, lens, keys))| {
+            list.clear();
+            lens.clear();
+            for i in c * CHUNK..((c + 1) * CHUNK).min(owners) {
+                let ci = centres[i];
+                keys.clear();
+                bulge_grid.for_each_near(ci, |k| {
+                    let b = owners + k as usize;
+                    let reach = radii[i] + radii[b] + skin;
+                    if (centres[b] - ci).length_squared() < reach * reach {
+                        keys.push(key(b as u32));
+                    }
+                });
+                keys.sort_unstable();
+                let start = list.len();
+                let (mut a, mut b) = (bodies.of(i).iter().peekable(), keys.iter().peekable());
+                loop {
+                    let next = match (a.peek(), b.peek()) {
+                        (Some(&&j), Some(&&kb)) if key(j) < kb => a.next().copied(),
+                        (Some(_), Some(_)) | (None, Some(_)) => b.next().map(|&kb| kb as u32),
+                        (Some(_), None) => a.next().copied(),
+                        (None, None) => break,
+                    };
+                    list.extend(next);
+                }
+                lens.push((list.len() - start) as u32);
+            }
+        });
+        self.finish(centres, radii, objects, owners, skin, chunks);
+    }
+
+    fn finish(&mut self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64, chunks: usize) {
+        self.start.clear();
+        self.list.clear();
+        self.start.push(0);
+        let mut end = 0;
+        for (list, lens, _) in &self.parts[..chunks] {
+            for &n in lens {
+                end += n;
+                self.start.push(end);
+            }
+            self.list.extend_from_slice(list);
+        }
+        self.built_pos.clear();
+        self.built_pos.extend_from_slice(centres);
+        self.built_radius.clear();
+        self.built_radius.extend_from_slice(radii);
+        self.built_object.clear();
+        self.built_object.extend_from_slice(objects);
+        self.built_owners = owners;
+        self.skin = skin;
     }
 
     /// Sorts again by (object, index) each list that holds a primitive whose object is not the
@@ -218,25 +304,7 @@ impl Neighbours {
                 lens.push(keys.len() as u32);
             }
         });
-        self.start.clear();
-        self.list.clear();
-        self.start.push(0);
-        let mut end = 0;
-        for (list, lens, _) in &self.parts[..chunks] {
-            for &n in lens {
-                end += n;
-                self.start.push(end);
-            }
-            self.list.extend_from_slice(list);
-        }
-        self.built_pos.clear();
-        self.built_pos.extend_from_slice(centres);
-        self.built_radius.clear();
-        self.built_radius.extend_from_slice(radii);
-        self.built_object.clear();
-        self.built_object.extend_from_slice(objects);
-        self.built_owners = owners;
-        self.skin = skin;
+        self.finish(centres, radii, objects, owners, skin, chunks);
     }
 }
 
@@ -348,4 +416,60 @@ mod tests {
         fresh.rebuild(&g, &built, &radii, &relabelled, 300, skin);
         assert_eq!((&fresh.start, &fresh.list), (&nb.start, &nb.list));
     }
+
+    #[test]
+    fn lists_with_bulges_merged_from_the_bulge_free_ones_hold_what_a_rebuild_holds() {
+        let mut s = 55555u64;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (nb_bodies, nb_bulges) = (300, 120);
+        let mut centres: Vec<DVec2> = (0..nb_bodies).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
+        let mut radii: Vec<f64> = (0..nb_bodies).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
+        let mut objects: Vec<u32> = (0..nb_bodies).map(|i| (i % 7) as u32).collect();
+        let skin = SKIN * 80.0;
+        let mut g = Grid::default();
+        g.rebuild(&centres, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0 + skin);
+        let mut base = Neighbours::default();
+        base.rebuild(&g, &centres, &radii, &objects, nb_bodies, skin);
+        // the bodies move together and each up to 0.2 skin of its own; bulges come on some
+        for c in centres.iter_mut() {
+            let a = next() * std::f64::consts::TAU;
+            *c += DVec2::new(30.0, -50.0) + DVec2::new(a.cos(), a.sin()) * (0.2 * skin * next());
+        }
+        for _ in 0..nb_bulges {
+            let p = (next() * nb_bodies as f64) as usize;
+            let a = next() * std::f64::consts::TAU;
+            centres.push(centres[p] + DVec2::new(a.cos(), a.sin()) * (0.5 * radii[p]));
+            radii.push(0.75 * radii[p]);
+            objects.push(objects[p]);
+        }
+        let b = ..nb_bodies;
+        let slack = base.slack(&centres[b], &radii[b], &objects[b], nb_bodies).expect("the bulge-free lists still hold their pairs");
+        assert!(slack >= 0.5 * skin && slack < skin, "{slack}");
+        let mut bulge_grid = Grid::default();
+        bulge_grid.rebuild(&centres[nb_bodies..], DVec2::splat(-100.0), DVec2::splat(800.0), 2.0 * 80.0 + skin);
+        let mut merged = Neighbours::default();
+        merged.merge_bulges(&base, &bulge_grid, &centres, &radii, &objects, nb_bodies, slack);
+        let mut full_grid = Grid::default();
+        full_grid.rebuild(&centres, DVec2::splat(-100.0), DVec2::splat(800.0), 2.0 * 80.0 + skin);
+        let mut rebuilt = Neighbours::default();
+        rebuilt.rebuild(&full_grid, &centres, &radii, &objects, nb_bodies, slack);
+        let mut bulges_listed = 0;
+        for i in 0..nb_bodies {
+            let list = merged.of(i);
+            assert!(list.windows(2).all(|w| (objects[w[0] as usize], w[0]) < (objects[w[1] as usize], w[1])), "sorted by (object, index)");
+            // every pair a rebuild with the slack lists is there, and the pairs within reach
+            // come in the same order
+            assert!(rebuilt.of(i).iter().all(|j| list.contains(j)), "list {i}");
+            let in_reach = |l: &[u32]| l.iter().copied().filter(|&j| within_reach(centres[i], radii[i], centres[j as usize], radii[j as usize])).collect::<Vec<_>>();
+            assert_eq!(in_reach(list), in_reach(rebuilt.of(i)), "list {i}");
+            bulges_listed += list.iter().filter(|&&j| j as usize >= nb_bodies).count();
+        }
+        assert!(bulges_listed > nb_bulges, "{bulges_listed} bulge entries");
+        // and they stay valid while each primitive moves less than half the slack
+        assert_eq!(merged.validity(&centres, &radii, &objects, nb_bodies), Validity::Valid);
+    }
+
 }

@@ -165,6 +165,8 @@ pub struct World {
     pub(crate) contact: ContactParams,
     pub(crate) solver: SolverParams,
     pub(crate) grid: Grid,
+    /// The bulges' centres alone (`Neighbours::merge_bulges`).
+    pub(crate) bulge_grid: Grid,
     pub(crate) nbrs: Neighbours,
     /// The other set of lists: the body primitives' alone while `nbrs` holds the bulges too,
     /// and the other way round. The bulge update's first pass and the other substeps then
@@ -325,6 +327,7 @@ impl World {
             axes: axes(n_seeds),
             size,
             grid: Grid::default(),
+            bulge_grid: Grid::default(),
             closing: ClosingSpeeds::default(),
             nbrs: Neighbours::default(),
             nbrs_other: Neighbours::default(),
@@ -737,9 +740,27 @@ impl World {
             let r_max = prims.radius.iter().copied().fold(0.0, f64::max);
             let skin = SKIN * r_max;
             let margin = DVec2::splat(r_max);
-            self.grid.rebuild(&prims.pos, -margin, self.size + margin, (2.0 * r_max + skin).max(1.0));
-            let (nbrs, grid, bodies) = (&mut self.nbrs, &self.grid, self.bodies);
-            self.pool.install(|| nbrs.rebuild(grid, &prims.pos, &prims.radius, &prims.object, bodies, skin));
+            let (cell, bodies) = ((2.0 * r_max + skin).max(1.0), self.bodies);
+            // lists with bulges: the bodies' pairs from the bulge-free lists where they still
+            // hold them with half their skin or more, and only the bulges searched
+            let slack = if prims.len() > bodies {
+                let b = ..bodies;
+                if self.nbrs_other.validity(&prims.pos[b], &prims.radius[b], &prims.object[b], bodies) == Validity::Resort {
+                    self.nbrs_other.resort(&prims.object[b]);
+                }
+                self.nbrs_other.slack(&prims.pos[b], &prims.radius[b], &prims.object[b], bodies).filter(|&s| s >= 0.5 * skin)
+            } else {
+                None
+            };
+            if let Some(slack) = slack {
+                self.bulge_grid.rebuild(&prims.pos[bodies..], -margin, self.size + margin, cell);
+                let (nbrs, other, grid) = (&mut self.nbrs, &self.nbrs_other, &self.bulge_grid);
+                self.pool.install(|| nbrs.merge_bulges(other, grid, &prims.pos, &prims.radius, &prims.object, bodies, slack));
+            } else {
+                self.grid.rebuild(&prims.pos, -margin, self.size + margin, cell);
+                let (nbrs, grid) = (&mut self.nbrs, &self.grid);
+                self.pool.install(|| nbrs.rebuild(grid, &prims.pos, &prims.radius, &prims.object, bodies, skin));
+            }
             m.neighbour_rebuilds += 1;
         }
         m.phase_ms.neighbours += ms(t);

@@ -199,43 +199,53 @@ impl Neighbours {
     /// chunks joined in order, as `rebuild`.
     #[allow(clippy::too_many_arguments)]
     pub fn merge_bulges(&mut self, bodies: &Neighbours, bulge_grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64) {
+        let key = |j: u32| (objects[j as usize] as u64) << 32 | j as u64;
+        self.search(owners, |i, keys, list| {
+            let ci = centres[i];
+            bulge_grid.for_each_near(ci, |k| {
+                let b = owners + k as usize;
+                let reach = radii[i] + radii[b] + skin;
+                if (centres[b] - ci).length_squared() < reach * reach {
+                    keys.push(key(b as u32));
+                }
+            });
+            keys.sort_unstable();
+            let (mut a, mut b) = (bodies.of(i).iter().peekable(), keys.iter().peekable());
+            loop {
+                let next = match (a.peek(), b.peek()) {
+                    (Some(&&j), Some(&&kb)) if key(j) < kb => a.next().copied(),
+                    (Some(_), Some(_)) | (None, Some(_)) => b.next().map(|&kb| kb as u32),
+                    (Some(_), None) => a.next().copied(),
+                    (None, None) => break,
+                };
+                list.extend(next);
+            }
+        });
+        self.finish(centres, radii, objects, owners, skin);
+    }
+
+    /// Each of the first `owners` primitives' list appended by `each(i, keys, list)` (`keys` a
+    /// scratch buffer, cleared), in parallel chunks of [`CHUNK`] primitives joined in order by
+    /// `finish`: the lists do not depend on the thread count.
+    fn search(&mut self, owners: usize, each: impl Fn(usize, &mut Vec<u64>, &mut Vec<u32>) + Sync) {
         let chunks = owners.div_ceil(CHUNK);
         if self.parts.len() < chunks {
             self.parts.resize_with(chunks, Default::default);
         }
-        let key = |j: u32| (objects[j as usize] as u64) << 32 | j as u64;
         self.parts[..chunks].par_iter_mut().enumerate().for_each(|(c, (list, lens, keys))| {
             list.clear();
             lens.clear();
             for i in c * CHUNK..((c + 1) * CHUNK).min(owners) {
-                let ci = centres[i];
-                keys.clear();
-                bulge_grid.for_each_near(ci, |k| {
-                    let b = owners + k as usize;
-                    let reach = radii[i] + radii[b] + skin;
-                    if (centres[b] - ci).length_squared() < reach * reach {
-                        keys.push(key(b as u32));
-                    }
-                });
-                keys.sort_unstable();
                 let start = list.len();
-                let (mut a, mut b) = (bodies.of(i).iter().peekable(), keys.iter().peekable());
-                loop {
-                    let next = match (a.peek(), b.peek()) {
-                        (Some(&&j), Some(&&kb)) if key(j) < kb => a.next().copied(),
-                        (Some(_), Some(_)) | (None, Some(_)) => b.next().map(|&kb| kb as u32),
-                        (Some(_), None) => a.next().copied(),
-                        (None, None) => break,
-                    };
-                    list.extend(next);
-                }
+                keys.clear();
+                each(i, keys, list);
                 lens.push((list.len() - start) as u32);
             }
         });
-        self.finish(centres, radii, objects, owners, skin, chunks);
     }
 
-    fn finish(&mut self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64, chunks: usize) {
+    fn finish(&mut self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64) {
+        let chunks = owners.div_ceil(CHUNK);
         self.start.clear();
         self.list.clear();
         self.start.push(0);
@@ -281,30 +291,20 @@ impl Neighbours {
     /// parallel (on the current rayon pool) and joined in order, so the lists do not depend on
     /// the thread count.
     pub fn rebuild(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64) {
-        let chunks = owners.div_ceil(CHUNK);
-        if self.parts.len() < chunks {
-            self.parts.resize_with(chunks, Default::default);
-        }
-        self.parts[..chunks].par_iter_mut().enumerate().for_each(|(c, (list, lens, keys))| {
-            list.clear();
-            lens.clear();
-            for i in c * CHUNK..((c + 1) * CHUNK).min(owners) {
-                let ci = centres[i];
-                keys.clear();
-                grid.for_each_near(ci, |j| {
-                    let reach = radii[i] + radii[j as usize] + skin;
-                    if (centres[j as usize] - ci).length_squared() < reach * reach {
-                        // (object, index) packed into one integer: the sort compares keys that
-                        // sit in the buffer instead of looking both up per comparison
-                        keys.push((objects[j as usize] as u64) << 32 | j as u64);
-                    }
-                });
-                keys.sort_unstable();
-                list.extend(keys.iter().map(|&k| k as u32));
-                lens.push(keys.len() as u32);
-            }
+        self.search(owners, |i, keys, list| {
+            let ci = centres[i];
+            grid.for_each_near(ci, |j| {
+                let reach = radii[i] + radii[j as usize] + skin;
+                if (centres[j as usize] - ci).length_squared() < reach * reach {
+                    // (object, index) packed into one integer: the sort compares keys that
+                    // sit in the buffer instead of looking both up per comparison
+                    keys.push((objects[j as usize] as u64) << 32 | j as u64);
+                }
+            });
+            keys.sort_unstable();
+            list.extend(keys.iter().map(|&k| k as u32));
         });
-        self.finish(centres, radii, objects, owners, skin, chunks);
+        self.finish(centres, radii, objects, owners, skin);
     }
 }
 

@@ -312,17 +312,18 @@ impl Neighbours {
 mod tests {
     use super::*;
 
+    /// Uniform numbers in [0, 1) from a linear congruential generator seeded with `seed`.
+    fn uniform(mut s: u64) -> impl FnMut() -> f64 {
+        move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     #[test]
     fn lists_match_brute_force() {
-        let mut centres = Vec::new();
-        let mut s = 12345u64;
-        for _ in 0..300 {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let x = (s >> 11) as f64 / (1u64 << 53) as f64 * 700.0;
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let y = (s >> 11) as f64 / (1u64 << 53) as f64 * 700.0;
-            centres.push(DVec2::new(x, y));
-        }
+        let mut next = uniform(12345);
+        let centres: Vec<DVec2> = (0..300).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
         let radii: Vec<f64> = (0..300).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
         let objects: Vec<u32> = (0..300).map(|i| (i % 7) as u32).collect();
         let mut g = Grid::default();
@@ -340,11 +341,7 @@ mod tests {
 
     #[test]
     fn verlet_lists_hold_every_pair_in_reach_until_a_primitive_moves_half_the_skin() {
-        let mut s = 987654321u64;
-        let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(987654321);
         let mut centres: Vec<DVec2> = (0..300).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
         let radii: Vec<f64> = (0..300).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
         let objects: Vec<u32> = (0..300).map(|i| (i % 7) as u32).collect();
@@ -354,6 +351,7 @@ mod tests {
         let mut nb = Neighbours::default();
         nb.rebuild(&g, &centres, &radii, &objects, 300, skin);
         assert_eq!(nb.validity(&centres, &radii, &objects, 300), Validity::Valid);
+        let built = centres.clone();
         // all of them move three skins together, and each up to 0.45 skin in a direction of
         // its own
         for c in centres.iter_mut() {
@@ -402,15 +400,6 @@ mod tests {
         }
         assert!(resorted > 0, "some lists changed order");
         // as a rebuild from the centres the lists were built for would make them
-        let mut built = centres.clone();
-        let mut s2 = 987654321u64;
-        let mut next2 = || {
-            s2 = s2.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s2 >> 11) as f64 / (1u64 << 53) as f64
-        };
-        for c in built.iter_mut() {
-            *c = DVec2::new(next2() * 700.0, next2() * 700.0);
-        }
         let mut fresh = Neighbours::default();
         g.rebuild(&built, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0 + skin);
         fresh.rebuild(&g, &built, &radii, &relabelled, 300, skin);
@@ -419,11 +408,7 @@ mod tests {
 
     #[test]
     fn lists_with_bulges_merged_from_the_bulge_free_ones_hold_what_a_rebuild_holds() {
-        let mut s = 55555u64;
-        let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(55555);
         let (nb_bodies, nb_bulges) = (300, 120);
         let mut centres: Vec<DVec2> = (0..nb_bodies).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
         let mut radii: Vec<f64> = (0..nb_bodies).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();

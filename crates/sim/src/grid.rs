@@ -155,6 +155,19 @@ impl Neighbours {
         }
     }
 
+    /// Whether the lists hold every pair within reach, in order, once sorted again where only
+    /// objects changed (`Validity::Resort`); `false` where they must be built again.
+    pub fn refresh(&mut self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize) -> bool {
+        match self.validity(centres, radii, objects, owners) {
+            Validity::Valid => true,
+            Validity::Resort => {
+                self.resort(objects);
+                true
+            }
+            Validity::Rebuild => false,
+        }
+    }
+
     fn hold_every_pair(&self, centres: &[DVec2], radii: &[f64], owners: usize) -> bool {
         // half the skin, less a hair for the rounding of the distances
         let half = 0.5 * self.skin * (1.0 - 1e-9);

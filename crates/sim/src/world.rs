@@ -65,7 +65,7 @@ use crate::boundary::Boundaries;
 use crate::closing::ClosingSpeeds;
 use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
 use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics, SubstepBounds};
-use crate::grid::{within_reach, Grid, Neighbours, Validity, SKIN};
+use crate::grid::{within_reach, Grid, Neighbours, SKIN};
 use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
 use crate::implicit::Couplings;
 use crate::jacobian::{GainSystem, Row};
@@ -733,10 +733,7 @@ impl World {
             std::mem::swap(&mut self.nbrs, &mut self.nbrs_other);
         }
         let prims = &self.prims;
-        let validity = self.nbrs.validity(&prims.pos, &prims.radius, &prims.object, self.bodies);
-        if validity == Validity::Resort {
-            self.nbrs.resort(&prims.object);
-        } else if validity == Validity::Rebuild {
+        if !self.nbrs.refresh(&prims.pos, &prims.radius, &prims.object, self.bodies) {
             let r_max = prims.radius.iter().copied().fold(0.0, f64::max);
             let skin = SKIN * r_max;
             let margin = DVec2::splat(r_max);
@@ -745,9 +742,9 @@ impl World {
             // hold them with half their skin or more, and only the bulges searched
             let slack = if prims.len() > bodies {
                 let b = ..bodies;
-                if self.nbrs_other.validity(&prims.pos[b], &prims.radius[b], &prims.object[b], bodies) == Validity::Resort {
-                    self.nbrs_other.resort(&prims.object[b]);
-                }
+                // (sorted again if a fusion changed their order; where they no longer hold the
+                // pairs, `slack` finds none)
+                self.nbrs_other.refresh(&prims.pos[b], &prims.radius[b], &prims.object[b], bodies);
                 self.nbrs_other.slack(&prims.pos[b], &prims.radius[b], &prims.object[b], bodies).filter(|&s| s >= 0.5 * skin)
             } else {
                 None

@@ -231,13 +231,17 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
     let alone = prims.strength[i] == 1.0 && is_alone(prims, nbrs, i);
+    if pass == Pass::BulgeFree {
+        out.gains.clear();
+        out.share.clear();
+    } else if ctx.gains && out.gains.len() != seeds.len() {
+        out.gains.clear();
+        out.gains.resize(seeds.len(), GainTerms::default());
+    }
     let was_lone = std::mem::take(&mut out.lone);
     if alone && !check_obstacles && was_lone {
-        // every seed already holds the fixed point this pass would write, and its tally
-        if pass == Pass::BulgeFree {
-            out.gains.clear();
-            out.share.clear();
-        }
+        // every seed already holds the fixed point this pass would write, and its tally (and
+        // its gain terms are none: its share stays empty)
         out.lone = true;
         out.pieces_due = false;
         return;
@@ -253,13 +257,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
     }
     let sectors = &*sectors;
-    if pass == Pass::BulgeFree {
-        out.gains.clear();
-        out.share.clear();
-    } else if ctx.gains && out.gains.len() != seeds.len() {
-        out.gains.clear();
-        out.gains.resize(seeds.len(), GainTerms::default());
-    }
+    let lone = lone_seed(r);
     for (k, seed) in seeds.iter_mut().enumerate() {
         if alone {
             let u = ctx.axes[k];
@@ -267,8 +265,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let Some(hit) = hit else {
                 // the root of its own field alone, and so of its own terms (it has no bulges)
                 *seed = match pass {
-                    Pass::BulgeFree => lone_seed(r),
-                    Pass::WithBulges => Seed { t0: seed.t0, t_eq: seed.t_eq, flags: (lone_seed(r).flags & !flags::RIGID0) | (seed.flags & flags::RIGID0), ..lone_seed(r) },
+                    Pass::BulgeFree => lone,
+                    Pass::WithBulges => Seed { t0: seed.t0, t_eq: seed.t_eq, flags: (lone.flags & !flags::RIGID0) | (seed.flags & flags::RIGID0), ..lone },
                 };
                 continue;
             };

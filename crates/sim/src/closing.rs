@@ -36,6 +36,9 @@ pub struct ClosingSpeeds {
     /// side by side; an obstacle's is already normal): what a held bulge update may not miss
     /// (`World::hold_bulges`), where `speed` also counts a blob sliding past another.
     pub approach: Vec<f64>,
+    /// Every primitive's speed `|v_j|`, once a step: each primitive reads its candidates' from
+    /// here instead of taking a square root per candidate (about 30 a primitive in a falling rain).
+    norms: Vec<f64>,
 }
 
 impl ClosingSpeeds {
@@ -44,9 +47,12 @@ impl ClosingSpeeds {
     pub fn update(&mut self, prims: &Primitives, bodies: usize, obstacles: &Obstacles, size: DVec2, dt: f64) {
         let n = prims.len();
         let (mut r_max, mut v_max) = (0.0f64, 0.0f64);
+        self.norms.clear();
         for k in 0..n {
+            let norm = prims.vel[k].length();
             r_max = r_max.max(prims.radius[k]);
-            v_max = v_max.max(prims.vel[k].length());
+            v_max = v_max.max(norm);
+            self.norms.push(norm);
         }
         // a 3 x 3 block of cells holds every j within the largest reach
         let cell = (2.0 * (r_max + v_max * dt)).max(1.0);
@@ -55,14 +61,14 @@ impl ClosingSpeeds {
         self.speed.resize(bodies, 0.0);
         self.approach.resize(bodies, 0.0);
         self.wall.resize(bodies, 0.0);
-        let grid = &self.grid;
+        let (grid, norms) = (&self.grid, &self.norms);
         self.speed.par_iter_mut().zip(self.approach.par_iter_mut()).zip(self.wall.par_iter_mut()).enumerate().for_each(|(i, ((s, a), w))| {
             let (x, v, r) = (prims.pos[i], prims.vel[i], prims.radius[i]);
-            let moves = v.length() * dt;
+            let moves = norms[i] * dt;
             let (mut fastest, mut nearing): (f64, f64) = (0.0, 0.0);
             grid.for_each_near(x, |j| {
                 let j = j as usize;
-                let reach = r + prims.radius[j] + moves + prims.vel[j].length() * dt;
+                let reach = r + prims.radius[j] + moves + norms[j] * dt;
                 let d = prims.pos[j] - x;
                 let d2 = d.length_squared();
                 if j != i && d2 < reach * reach {

@@ -399,11 +399,12 @@ pub fn seed_tally(seeds: &[Seed]) -> (u32, bool, f64) {
     let dtheta = std::f64::consts::TAU / n as f64;
     let (mut squashed, mut finite, mut valid, mut area) = (0, true, true, 0.0);
     // one pass; the fans summed as `Boundaries` sums a closed run's, from the first seed on
-    for (k, s) in seeds.iter().enumerate() {
+    // (each seed with the next, the last with the first: no index wraps, no division a seed)
+    for (s, next) in seeds.iter().zip(seeds.iter().skip(1).chain(seeds.first())) {
         squashed += s.squashed() as u32;
         finite &= s.t.is_finite() && s.c.is_finite();
         valid &= s.valid();
-        area += 0.5 * s.t * seeds[(k + 1) % n].t * dtheta;
+        area += 0.5 * s.t * next.t * dtheta;
     }
     (squashed, finite, if valid { area } else { f64::NAN })
 }

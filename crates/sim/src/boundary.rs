@@ -13,7 +13,7 @@
 
 use glam::DVec2;
 
-use crate::state::{Primitives, Seed};
+use crate::state::{wrap, Primitives, Seed};
 
 /// One closed boundary loop of an object: `points[start..start+len]` in counter-clockwise order.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,7 +53,7 @@ impl Boundaries {
         self.points.clear();
         self.loops.clear();
         for (object, list) in members {
-            self.add_object(prims, seeds, n, axes, object, list);
+            self.add_object::<true>(prims, seeds, n, axes, object, list);
         }
     }
 
@@ -66,18 +66,21 @@ impl Boundaries {
     }
 
     /// The seed estimate of one object's area (its loops' signed areas summed); the loops are
-    /// built in this scratch structure and cleared first.
+    /// built in this scratch structure and cleared first, without their points (the areas need
+    /// only each run's ends).
     pub fn object_area(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], list: &[u32]) -> f64 {
         self.points.clear();
         self.loops.clear();
-        self.add_object(prims, seeds, n, axes, 0, list);
+        self.add_object::<false>(prims, seeds, n, axes, 0, list);
         // from +0.0, as the frame's areas were summed from the loops until session 17
         self.loops.iter().fold(0.0, |a, l| a + l.area)
     }
 
-    /// Appends the loops of one object made of the body primitives `list`.
-    fn add_object(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], object: u32, list: &[u32]) {
+    /// Appends the loops of one object made of the body primitives `list` (with their `POINTS`,
+    /// or with their areas alone).
+    fn add_object<const POINTS: bool>(&mut self, prims: &Primitives, seeds: &[Seed], n: usize, axes: &[DVec2], object: u32, list: &[u32]) {
         let dtheta = std::f64::consts::TAU / n as f64;
+        let wrap = |k: usize| wrap(k, n);
         {
             self.runs.clear();
             for &i in list.iter() {
@@ -88,9 +91,9 @@ impl Boundaries {
                     continue;
                 }
                 for k in 0..n {
-                    if s[k].valid() && !s[(k + n - 1) % n].valid() {
+                    if s[k].valid() && !s[wrap(k + n - 1)].valid() {
                         let mut len = 0;
-                        while s[(k + len) % n].valid() {
+                        while s[wrap(k + len)].valid() {
                             len += 1;
                         }
                         self.runs.push(Run { prim: i, first: k as u32, len: len as u32, closed: false });
@@ -98,7 +101,7 @@ impl Boundaries {
                 }
             }
             let point = |r: &Run, m: u32| -> DVec2 {
-                let k = ((r.first + m) as usize) % n;
+                let k = wrap((r.first + m) as usize);
                 prims.pos[r.prim as usize] + axes[k] * seeds[r.prim as usize * n + k].t
             };
             // Stitch open runs: end of a -> start of b, nearest first.
@@ -150,13 +153,15 @@ impl Boundaries {
                     let run = self.runs[r];
                     let i = run.prim as usize;
                     let base = i * n;
-                    for m in 0..run.len {
-                        self.points.push(point(&run, m));
+                    if POINTS {
+                        for m in 0..run.len {
+                            self.points.push(point(&run, m));
+                        }
                     }
                     let steps = if run.closed { run.len } else { run.len - 1 };
                     for m in 0..steps {
-                        let ka = ((run.first + m) as usize) % n;
-                        let kb = (ka + 1) % n;
+                        let ka = wrap((run.first + m) as usize);
+                        let kb = wrap(ka + 1);
                         area += 0.5 * seeds[base + ka].t * seeds[base + kb].t * dtheta;
                     }
                     if run.closed {

@@ -185,3 +185,16 @@ pub fn axes(n: usize) -> Vec<DVec2> {
         })
         .collect()
 }
+
+/// Seed index `k % n` for `k < 2 n` (at most one lap past the last seed), by one comparison
+/// instead of a division: the loops over a primitive's seeds that wrap from the last to the
+/// first (an object's area from its runs took about 500 divisions).
+#[inline]
+pub fn wrap(k: usize, n: usize) -> usize {
+    debug_assert!(k < 2 * n);
+    if k >= n {
+        k - n
+    } else {
+        k
+    }
+}

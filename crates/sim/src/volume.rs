@@ -27,7 +27,7 @@
 use glam::DVec2;
 
 use crate::kernel::wyvill;
-use crate::state::Seed;
+use crate::state::{wrap, Seed};
 
 /// Most squashed runs of one primitive that get sites (the largest losses win).
 pub const MAX_RUNS_PER_PRIMITIVE: usize = 4;
@@ -87,15 +87,16 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, merge: bool, out: &mut Ve
     let dtheta = std::f64::consts::TAU / n as f64;
     let squashed = |k: usize| seeds[k].valid() && seeds[k].squashed();
     let free = |k: usize| seeds[k].valid() && !seeds[k].squashed();
+    let wrap = |k: usize| wrap(k, n);
     if (0..n).all(squashed) || !(0..n).any(squashed) {
         return;
     }
     scratch.clear();
     for k in 0..n {
-        if squashed(k) && !squashed((k + n - 1) % n) {
+        if squashed(k) && !squashed(wrap(k + n - 1)) {
             let (mut len, mut d, mut fan) = (0, 0.0, 0.0);
-            while squashed((k + len) % n) {
-                let s = &seeds[(k + len) % n];
+            while squashed(wrap(k + len)) {
+                let s = &seeds[wrap(k + len)];
                 d += (s.t_eq - s.t0).max(0.0);
                 fan += 0.5 * (s.t_eq * s.t_eq - s.t0 * s.t0).max(0.0);
                 len += 1;
@@ -115,7 +116,7 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, merge: bool, out: &mut Ve
     // the most seeds two merged sites lie apart (a hair over, so that a whole number is exact)
     let within = (MERGE_ANGLE / dtheta + 1e-9).floor() as usize;
     for &(fan, d, k, len) in scratch.iter() {
-        for side in [(k + n - 1) % n, (k + len) % n] {
+        for side in [wrap(k + n - 1), wrap(k + len)] {
             let t0 = seeds[side].t0;
             if !(free(side) && t0 > 0.0) {
                 continue;
@@ -125,9 +126,9 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, merge: bool, out: &mut Ve
             // unsquashed), at most `within` seeds away
             let mut near: Option<(usize, usize)> = None;
             for (x, o) in out[first..].iter().enumerate().filter(|_| merge) {
-                let (ahead, back) = ((o.k as usize + n - side) % n, (side + n - o.k as usize) % n);
+                let (ahead, back) = (wrap(o.k as usize + n - side), wrap(side + n - o.k as usize));
                 let (gap, from) = if ahead <= back { (ahead, side) } else { (back, o.k as usize) };
-                if gap <= within && near.is_none_or(|(_, g)| gap < g) && (1..gap).all(|j| free((from + j) % n)) {
+                if gap <= within && near.is_none_or(|(_, g)| gap < g) && (1..gap).all(|j| free(wrap(from + j))) {
                     near = Some((x, gap));
                 }
             }

@@ -39,6 +39,19 @@ pub struct ClosingSpeeds {
     /// Every primitive's speed `|v_j|`, once a step: each primitive reads its candidates' from
     /// here instead of taking a square root per candidate (about 30 a primitive in a falling rain).
     norms: Vec<f64>,
+    /// The primitives as the candidates are read, in the grid's cell order (`Grid::items`):
+    /// each search reads a few runs of memory instead of one index into four arrays a candidate.
+    cells: Vec<Candidate>,
+}
+
+/// A primitive as a closing speed's search reads it.
+#[derive(Clone, Copy, Debug, Default)]
+struct Candidate {
+    pos: DVec2,
+    vel: DVec2,
+    radius: f64,
+    norm: f64,
+    index: usize,
 }
 
 impl ClosingSpeeds {
@@ -54,29 +67,39 @@ impl ClosingSpeeds {
             v_max = v_max.max(norm);
             self.norms.push(norm);
         }
-        // a 3 x 3 block of cells holds every j within the largest reach
-        let cell = (2.0 * (r_max + v_max * dt)).max(1.0);
+        // each primitive visits the cells within its own largest reach `R_i + R_max + (|v_i| +
+        // v_max) h`, in cells of half the largest pair's: in a falling rain a 3 x 3 block of cells
+        // of the largest reach visited about 2.9 times the candidates within it, 1.6 to 2 now
+        let cell = (r_max + v_max * dt).max(1.0);
         let margin = DVec2::splat(r_max);
         self.grid.rebuild(&prims.pos, -margin, size + margin, cell);
+        self.cells.clear();
+        self.cells.extend(self.grid.items().iter().map(|&j| {
+            let j = j as usize;
+            Candidate { pos: prims.pos[j], vel: prims.vel[j], radius: prims.radius[j], norm: self.norms[j], index: j }
+        }));
         self.speed.resize(bodies, 0.0);
         self.approach.resize(bodies, 0.0);
         self.wall.resize(bodies, 0.0);
-        let (grid, norms) = (&self.grid, &self.norms);
+        let (grid, norms, cells) = (&self.grid, &self.norms, &self.cells);
         self.speed.par_iter_mut().zip(self.approach.par_iter_mut()).zip(self.wall.par_iter_mut()).enumerate().for_each(|(i, ((s, a), w))| {
             let (x, v, r) = (prims.pos[i], prims.vel[i], prims.radius[i]);
             let moves = norms[i] * dt;
             let (mut fastest, mut nearing): (f64, f64) = (0.0, 0.0);
-            grid.for_each_near(x, |j| {
-                let j = j as usize;
-                let reach = r + prims.radius[j] + moves + norms[j] * dt;
-                let d = prims.pos[j] - x;
-                let d2 = d.length_squared();
-                if j != i && d2 < reach * reach {
-                    let relative = prims.vel[j] - v;
-                    fastest = fastest.max(relative.length());
-                    nearing = nearing.max(if d2 > 0.0 { -d.dot(relative) / d2.sqrt() } else { relative.length() });
+            // (the largest speeds are order-free: the same bits for any set of candidates that
+            // holds every one within reach)
+            for row in grid.rows_within(x, r + r_max + moves + v_max * dt) {
+                for c in &cells[row] {
+                    let reach = r + c.radius + moves + c.norm * dt;
+                    let d = c.pos - x;
+                    let d2 = d.length_squared();
+                    if c.index != i && d2 < reach * reach {
+                        let relative = c.vel - v;
+                        fastest = fastest.max(relative.length());
+                        nearing = nearing.max(if d2 > 0.0 { -d.dot(relative) / d2.sqrt() } else { relative.length() });
+                    }
                 }
-            });
+            }
             let wall = obstacles.approach_speed(x, v, r + moves);
             *s = fastest.max(wall);
             *a = nearing.max(wall);

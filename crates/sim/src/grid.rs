@@ -74,6 +74,20 @@ impl Grid {
             }
         }
     }
+
+    /// The items in cell order (`rows_within` gives ranges of this).
+    pub fn items(&self) -> &[u32] {
+        &self.items
+    }
+
+    /// The ranges of `items()` that the cells meeting the square `p +- reach` hold, one a row of
+    /// cells: every item within `reach` of `p`, whatever the cell size (a search whose reach
+    /// differs from item to item visits the cells its own reach asks, where a 3 x 3 block must
+    /// be sized for the largest).
+    pub fn rows_within(&self, p: DVec2, reach: f64) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let ((x0, y0), (x1, y1)) = (self.coords(p - DVec2::splat(reach)), self.coords(p + DVec2::splat(reach)));
+        (y0..=y1).map(move |y| self.start[y * self.nx + x0] as usize..self.start[y * self.nx + x1 + 1] as usize)
+    }
 }
 
 /// Per-primitive neighbour lists in one flat buffer: `list[start[i]..start[i+1]]` holds every
@@ -330,6 +344,35 @@ mod tests {
         move || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn the_rows_within_a_reach_hold_every_item_within_it() {
+        let mut next = uniform(777);
+        // some centres outside the grid's span fall in its border cells
+        let centres: Vec<DVec2> = (0..400).map(|_| DVec2::new(next() * 900.0 - 100.0, next() * 900.0 - 100.0)).collect();
+        let mut grid = Grid::default();
+        grid.rebuild(&centres, DVec2::ZERO, DVec2::splat(700.0), 37.0);
+        let mut seen = vec![0u32; centres.len()];
+        for (k, &p) in centres.iter().enumerate().step_by(7) {
+            let reach = 10.0 + 2.0 * k as f64 % 150.0;
+            seen.iter_mut().for_each(|s| *s = 0);
+            let mut visited = 0;
+            for row in grid.rows_within(p, reach) {
+                for &j in &grid.items()[row] {
+                    seen[j as usize] += 1;
+                    visited += 1;
+                }
+            }
+            for (j, &q) in centres.iter().enumerate() {
+                if (q - p).length() < reach {
+                    assert_eq!(seen[j], 1, "item {j} within {reach} of {p} seen {} times", seen[j]);
+                }
+            }
+            assert!(seen.iter().all(|&s| s <= 1), "an item seen twice");
+            // the rows are the square's cells, not the whole grid
+            assert!(visited < centres.len(), "{visited}");
         }
     }
 

@@ -10,7 +10,7 @@ use glam::DVec2;
 use rayon::prelude::*;
 
 use crate::migrate::lone_seed;
-use crate::state::{Primitives, Seed};
+use crate::state::Primitives;
 use crate::volume::Controllers;
 use crate::world::World;
 
@@ -20,10 +20,9 @@ pub const MAX_SPEED: f64 = 1e7;
 /// Retries with more substeps before giving up on a step.
 pub const MAX_RETRIES: u32 = 3;
 
-/// Least primitives a job of the guard's scan takes, and seeds a job of its copies: a small
-/// scene's run as one job on the calling thread.
+/// Least primitives a job of the guard's scan takes: a small scene's runs as one job on the
+/// calling thread.
 const PRIMS_PER_JOB: usize = 256;
-const SEEDS_PER_JOB: usize = 4096;
 
 /// Why a step was rolled back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,13 +54,14 @@ pub struct GuardEvent {
     pub recovered: bool,
 }
 
-/// The state a step can be rolled back to.
+/// The state a step can be rolled back to. The seeds are not here: each primitive's pass saves
+/// its own the first time the step writes them (`PrimOut::saved`, in `World::snapshots`'
+/// count), and a primitive that no pass wrote keeps its seeds; a lone one's are `lone_seed`.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Snapshot {
     prims: Primitives,
-    /// The seeds of the body primitives that were not `lone` (`PrimOut::lone`; theirs are
-    /// `lone_seed`, made again on a rollback), at their places in the seed array.
-    seeds: Vec<Seed>,
+    /// `World::snapshots` when it was taken.
+    count: u64,
     lone: Vec<bool>,
     loads: Vec<f64>,
     tally: Vec<(u32, bool, f64)>,
@@ -71,11 +71,12 @@ pub(crate) struct Snapshot {
 }
 
 impl World {
-    pub(crate) fn take_snapshot(&self, s: &mut Snapshot) {
+    pub(crate) fn take_snapshot(&mut self, s: &mut Snapshot) {
         s.prims.clone_from(&self.prims);
+        self.snapshots += 1;
+        s.count = self.snapshots;
         s.lone.clear();
         s.lone.extend(self.outs.iter().map(|o| o.lone));
-        copy_seeds(&mut s.seeds, &self.seeds, self.n_seeds, &s.lone);
         s.loads.clear();
         s.loads.extend(self.outs.iter().map(|o| o.load));
         s.tally.clear();
@@ -88,13 +89,15 @@ impl World {
     pub(crate) fn restore_snapshot(&mut self, s: &Snapshot) {
         self.prims.clone_from(&s.prims);
         let n = self.n_seeds;
-        copy_seeds(&mut self.seeds, &s.seeds, n, &s.lone);
         for (i, ((o, &l), &(q, f, a))) in self.outs.iter_mut().zip(&s.loads).zip(&s.tally).enumerate() {
             o.load = l;
             (o.squashed, o.finite, o.fan_area) = (q, f, a);
             o.lone = s.lone[i];
+            let seeds = &mut self.seeds[i * n..(i + 1) * n];
             if o.lone {
-                self.seeds[i * n..(i + 1) * n].fill(lone_seed(self.prims.radius[i]));
+                seeds.fill(lone_seed(self.prims.radius[i]));
+            } else if o.saved_in == s.count {
+                seeds.copy_from_slice(&o.saved);
             }
         }
         self.core_rate.clone_from(&s.core_rate);
@@ -128,30 +131,15 @@ impl World {
     }
 }
 
-/// `dst` becomes a copy of `src` but for the seeds of the `lone` primitives (`n` seeds each),
-/// copied in parallel chunks on the current rayon pool (a rain of 4,000 blobs has 240,000
-/// seeds, 11.5 MB: copied in one thread, 1.5 ms of its 30 ms falling step; most of a falling
-/// rain's primitives are lone).
-fn copy_seeds(dst: &mut Vec<Seed>, src: &[Seed], n: usize, lone: &[bool]) {
-    dst.resize(src.len(), Seed::default());
-    let per = (SEEDS_PER_JOB / n.max(1)).max(1);
-    dst.par_chunks_mut(per * n).zip(src.par_chunks(per * n)).zip(lone.par_chunks(per)).for_each(|((d, s), lone)| {
-        for ((d, s), &lone) in d.chunks_mut(n).zip(s.chunks(n)).zip(lone) {
-            if !lone {
-                d.copy_from_slice(s);
-            }
-        }
-    });
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::world::WorldOptions;
 
     #[test]
-    fn a_rollback_makes_the_lone_seeds_again_to_the_bit() {
-        // a falling rain: most blobs are lone (their seeds are not copied), a few are not
+    fn a_step_the_guard_gives_up_on_leaves_every_seed_as_it_found_it() {
+        // a falling rain: most blobs are lone (no pass writes their seeds, none saves them), a few
+        // are not (each saves its seeds in the step's first pass that writes them)
         let scene = crate::embedded::embedded("rain-250").unwrap().unwrap();
         let mut w = World::new(&scene, WorldOptions { threads: 2, seeds: None }).unwrap();
         for _ in 0..30 {
@@ -160,13 +148,12 @@ mod tests {
         let lone = w.outs.iter().filter(|o| o.lone).count();
         assert!(lone > 100 && lone < w.bodies, "{lone} of {} lone", w.bodies);
         let (seeds, flags) = (w.seeds.clone(), w.outs.iter().map(|o| o.lone).collect::<Vec<_>>());
-        let mut s = Snapshot::default();
-        w.take_snapshot(&mut s);
-        w.step();
-        assert_ne!(w.seeds, seeds, "the step moved some seeds");
-        // whatever the failed step left (here: nothing of it), every seed comes back
-        w.seeds.fill(Seed::default());
-        w.restore_snapshot(&s);
+        // a primitive that is not lone gets a speed no retry cures: every attempt writes seeds
+        // (its neighbours' too, from its non-finite centre), every rollback must undo them
+        let i = flags.iter().position(|&l| !l).unwrap();
+        w.prims.vel[i] = DVec2::new(f64::NAN, 0.0);
+        let e = w.step().guard.expect("the guard caught it");
+        assert_eq!((e.primitive, e.cause, e.recovered), (w.prims.id[i], GuardCause::NonFinite, false));
         let same = w.seeds.iter().zip(&seeds).all(|(a, b)| format!("{a:?}") == format!("{b:?}"));
         assert!(same, "the seeds are restored to the bit");
         assert_eq!(w.outs.iter().map(|o| o.lone).collect::<Vec<_>>(), flags);
@@ -174,6 +161,9 @@ mod tests {
         let i = flags.iter().position(|&l| l).unwrap();
         let n = w.n_seeds;
         assert!(w.seeds[i * n..(i + 1) * n].iter().all(|s| format!("{s:?}") == format!("{:?}", lone_seed(w.prims.radius[i]))));
+        // the next step runs from there
+        w.step();
+        assert!(w.is_finite());
     }
 
     #[test]

@@ -55,6 +55,12 @@ pub struct PrimOut {
     /// it, the guard's rollback restores it with the seeds). A later pass that finds it so again
     /// has nothing to write, and the guard's snapshot nothing to copy.
     pub lone: bool,
+    /// Its seeds as the step found them, for the guard to roll back to (`guard::Snapshot`):
+    /// copied by the step's first pass that writes them, while they are in the cache, where the
+    /// guard's snapshot copied every seed that was not lone before the step (11.5 MB a step in a
+    /// rain of 4,000 blobs); `saved_in` is the snapshot they belong to (`Ctx::snapshot`).
+    pub saved: Vec<Seed>,
+    pub saved_in: u64,
     /// Per seed, the gain terms at its root (`field::GainTerms`), as the passes of the bulge
     /// update that ask for them (`Ctx::gains`) left them; empty after a bulge-free pass (no
     /// bulge reaches any seed there).
@@ -102,6 +108,9 @@ pub struct Ctx<'a> {
     pub changed: &'a [bool],
     /// Whether a migrated seed keeps its gain terms (`PrimOut::gains`).
     pub gains: bool,
+    /// The guard's snapshots so far (`World::snapshots`): a primitive whose seeds have not been
+    /// saved for the last one yet saves them before its pass writes them (`PrimOut::saved`).
+    pub snapshot: u64,
 }
 
 /// Which pass a migration is: the bulge-free first pass starts from and writes `t0` (and
@@ -245,6 +254,10 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         out.lone = true;
         out.pieces_due = false;
         return;
+    }
+    if out.saved_in != ctx.snapshot {
+        out.saved.copy_from_slice(seeds);
+        out.saved_in = ctx.snapshot;
     }
     // in a pass of the bulge update, a seed migrates only where a changed bulge reaches it
     // (`Ctx::changed`): `out.moving` marks those seeds (a primitive alone places all of its own)

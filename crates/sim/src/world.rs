@@ -237,6 +237,9 @@ pub struct World {
     /// `object_areas`' scratch and areas, one a task.
     pub(crate) area_tasks: Vec<(Boundaries, Vec<f64>)>,
     pub(crate) snapshot: Snapshot,
+    /// Snapshots taken so far (the guard's; `PrimOut::saved_in` names the one a primitive's
+    /// saved seeds belong to).
+    pub(crate) snapshots: u64,
 }
 
 impl World {
@@ -370,12 +373,15 @@ impl World {
             area_tasks: Vec::new(),
             coupling_tasks: Vec::new(),
             snapshot: Snapshot::default(),
+            snapshots: 0,
             scene,
         };
         // the seeds' squashed counts and finiteness, as a migration would leave them (a loaded
         // state's frame reads them before any step)
+        // (and each primitive's buffer for the guard's rollback, sized once: a step allocates none)
         for (o, seeds) in w.outs.iter_mut().zip(w.seeds.chunks(n_seeds)) {
             (o.squashed, o.finite, o.fan_area) = crate::migrate::seed_tally(seeds);
+            o.saved = seeds.to_vec();
         }
         Ok(w)
     }
@@ -813,6 +819,7 @@ impl World {
             bodies: self.bodies,
             changed: if matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }) { &self.bulge_changed } else { &[] },
             gains: self.fade_controlled > 0.0 && matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }),
+            snapshot: self.snapshots,
         };
         let n = self.n_seeds;
         let (affected, outs) = (&self.affected, &mut self.outs);

@@ -12,6 +12,7 @@ pub mod core;
 pub mod embedded;
 pub mod experiment;
 pub mod field;
+pub mod field_pair;
 pub mod frame;
 pub mod grid;
 pub mod guard;

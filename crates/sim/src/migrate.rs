@@ -7,12 +7,14 @@ use glam::DVec2;
 
 use crate::contact::{ContactPiece, Pieces};
 use crate::jacobian::RowShare;
-use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sample_gains, GainTerms, OUT_OF_REACH};
-use crate::sector::{Near, Sectors};
+use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sample_gains, GainTerms, SeedSample, OUT_OF_REACH};
+use crate::field_pair::seed_sample_pair;
+use crate::obstacle::Hit;
+use crate::sector::{Near, Sectors, SEEDS_PER_SECTOR};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
 use crate::obstacle::Obstacles;
-use crate::root::{migrate_with, Ending, Method};
+use crate::root::{first_point, migrate_safeguarded_from, migrate_with, Ending, Method};
 use crate::grid::{within_reach, Neighbours};
 use crate::state::{flags, Primitives, Seed, NONE};
 
@@ -219,9 +221,31 @@ fn mark_reached(ctx: &Ctx, i: usize, seeds: &[Seed], pass: Pass, out: &mut PrimO
     out.moving.contains(&true)
 }
 
+/// A migration task's scratch (one per task, reused): the sector lists of the primitive at
+/// hand and, per seed, what the migration found before the seeds moved (`Plan`).
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    pub sectors: Sectors,
+    plan: Vec<Plan>,
+    first: Vec<(f64, f64, SeedSample)>,
+}
+
+/// What a seed's migration does, found before any seed moves: the seeds that migrate make
+/// their first evaluations there, two of one sector together (`field_pair`, the same bits as
+/// one by one) where both start where they read the sector's list.
+#[derive(Clone, Copy, Debug)]
+enum Plan {
+    /// No changed bulge reaches it (`Ctx::changed`).
+    Unreached,
+    /// It keeps its rigid root (below).
+    Keeps,
+    /// It migrates from `start` within `[0, t_hi]` (`hit`, the obstacle its axis meets).
+    Migrates { hit: Option<Hit>, t_hi: f64, start: f64 },
+}
+
 /// Migrates the seeds of body primitive `i` and computes its contact output.
-/// `sectors` is scratch (one per task, reused).
-pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, sectors: &mut Sectors, pass: Pass) {
+pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, scratch: &mut Scratch, pass: Pass) {
+    let Scratch { sectors, plan, first } = scratch;
     let prims = ctx.prims;
     out.edges.clear();
     out.fuse.clear();
@@ -270,6 +294,39 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
     }
     let sectors = &*sectors;
+    if !alone {
+        plan.clear();
+        plan.extend(seeds.iter().enumerate().map(|(k, seed)| {
+            if selective && !out.moving[k] {
+                return Plan::Unreached;
+            }
+            let u = ctx.axes[k];
+            let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
+            let t_hi = hit.map_or(r, |h| h.t);
+            let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
+            // A root of the primitive's own field and bulges alone, which ride with its centre,
+            // is where it was while nothing else reaches it: the seed keeps it (valid,
+            // unsquashed, no edge, no reaction) for the cost of the other objects' terms, where
+            // its migration would evaluate every term to re-converge it within the tracking
+            // tolerance. In the bulge-free pass the own terms are the primitive's field alone: a
+            // seed there keeps its last bulge-free root `t0`, which is then also its root with
+            // bulges, unless the second pass migrates it again because a bulge reaches its
+            // primitive. An obstacle further along the axis than the root does not move it (the
+            // migration would search `[0, t_hi]` and stop at the root): the seed keeps it while
+            // it lies short of the obstacle (session 11; until then a wall anywhere within the
+            // radius of influence made the seed migrate: `funnel-36-high` at rest evaluated 2,828
+            // times a step, now 2,164).
+            let rigid = if pass == Pass::BulgeFree { flags::RIGID0 } else { flags::RIGID };
+            if ctx.reuse && start < t_hi && seed.flags & rigid != 0 && own_terms_only(sectors.list(k, start), x + u * start) {
+                Plan::Keeps
+            } else {
+                Plan::Migrates { hit, t_hi, start }
+            }
+        }));
+        if ctx.method == Method::Safeguarded {
+            first_evaluations(ctx, x, sectors, plan, first);
+        }
+    }
     let lone = lone_seed(r);
     for (k, seed) in seeds.iter_mut().enumerate() {
         if alone {
@@ -295,47 +352,42 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             seed_pieces(ctx, i, seed, u, Some(hit.normal), &[], out, &mut load);
             continue;
         }
-        if selective && !out.moving[k] {
-            // none of its terms changed: it stays a root, with its classification and edge
-            if !seed.valid() {
-                out.edges.push(seed.dominated_by);
-            }
-            seed.evals = 0;
-            out.kept += 1;
-            continue;
-        }
-        let u = ctx.axes[k];
-        let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
-        let t_hi = hit.map_or(r, |h| h.t);
-        let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
-        // A root of the primitive's own field and bulges alone, which ride with its centre, is
-        // where it was while nothing else reaches it: the seed keeps it (valid, unsquashed, no
-        // edge, no reaction) for the cost of the other objects' terms, where its migration would
-        // evaluate every term to re-converge it within the tracking tolerance.
-        // In the bulge-free pass the own terms are the primitive's field alone: a seed there keeps
-        // its last bulge-free root `t0`, which is then also its root with bulges, unless the
-        // second pass migrates it again because a bulge reaches its primitive.
-        // An obstacle further along the axis than the root does not move it (the migration
-        // would search `[0, t_hi]` and stop at the root): the seed keeps it while it lies short
-        // of the obstacle (session 11; until then a wall anywhere within the radius of influence
-        // made the seed migrate: `funnel-36-high` at rest evaluated 2,828 times a step, now
-        // 2,164).
-        let rigid = if pass == Pass::BulgeFree { flags::RIGID0 } else { flags::RIGID };
-        if ctx.reuse && start < t_hi && seed.flags & rigid != 0 && own_terms_only(sectors.list(k, start), x + u * start) {
-            if pass == Pass::BulgeFree {
-                *seed = Seed { t: start, t_eq: start, c: 0.0, flags: flags::VALID | flags::KEPT_ROOTS, evals: 0, dominated_by: NONE, c_obstacle: 0.0, contracted: false, ..*seed };
-            } else {
+        let (hit, t_hi, start) = match plan[k] {
+            Plan::Unreached => {
+                // none of its terms changed: it stays a root, with its classification and edge
+                if !seed.valid() {
+                    out.edges.push(seed.dominated_by);
+                }
                 seed.evals = 0;
+                out.kept += 1;
+                continue;
             }
-            out.kept += 1;
-            continue;
-        }
+            Plan::Keeps => {
+                if pass == Pass::BulgeFree {
+                    let start = seed.t0;
+                    *seed = Seed { t: start, t_eq: start, c: 0.0, flags: flags::VALID | flags::KEPT_ROOTS, evals: 0, dominated_by: NONE, c_obstacle: 0.0, contracted: false, ..*seed };
+                } else {
+                    seed.evals = 0;
+                }
+                out.kept += 1;
+                continue;
+            }
+            Plan::Migrates { hit, t_hi, start } => (hit, t_hi, start),
+        };
+        let u = ctx.axes[k];
+        let (tol, track, safeguarded) = (ctx.tolerance, ctx.track * r, ctx.method == Method::Safeguarded);
         let m = if ctx.gains {
-            let m = migrate_with(ctx.method, start, t_hi, ctx.tolerance, ctx.track * r, |t| seed_sample_gains(sectors.list(k, t), x + u * t, u));
+            let eval = |t: f64| seed_sample_gains(sectors.list(k, t), x + u * t, u);
+            let m = if safeguarded { migrate_safeguarded_from(start, t_hi, tol, track, first[k], eval) } else { migrate_with(ctx.method, start, t_hi, tol, track, eval) };
             out.gains[k] = m.sample.gains;
             m
         } else {
-            migrate_with(ctx.method, start, t_hi, ctx.tolerance, ctx.track * r, |t| seed_sample(sectors.list(k, t), x + u * t, u))
+            let eval = |t: f64| seed_sample(sectors.list(k, t), x + u * t, u);
+            if safeguarded {
+                migrate_safeguarded_from(start, t_hi, tol, track, first[k], eval)
+            } else {
+                migrate_with(ctx.method, start, t_hi, tol, track, eval)
+            }
         };
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
@@ -394,6 +446,36 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     out.edges.dedup();
     out.fuse.sort_unstable();
     out.fuse.dedup();
+}
+
+/// The first evaluation of each seed that `plan` migrates, into `first` (at the point where its
+/// migration starts, `root::first_point`): two seeds of one sector together where both read
+/// the sector's list there (`field_pair`), else one by one.
+fn first_evaluations(ctx: &Ctx, x: DVec2, sectors: &Sectors, plan: &[Plan], first: &mut Vec<(f64, f64, SeedSample)>) {
+    let n = plan.len();
+    first.resize(n, Default::default());
+    let at = |k: usize| match plan[k] {
+        Plan::Migrates { t_hi, start, .. } => Some(first_point(start, t_hi)),
+        _ => None,
+    };
+    let mut k = 0;
+    while k < n {
+        let Some(a) = at(k) else {
+            k += 1;
+            continue;
+        };
+        let (u, list) = (ctx.axes[k], sectors.list(k, a));
+        let j = k + 1;
+        let partner = if j < n && j / SEEDS_PER_SECTOR == k / SEEDS_PER_SECTOR { at(j).filter(|&b| std::ptr::eq(list, sectors.list(j, b))) } else { None };
+        let Some(b) = partner else {
+            first[k] = if ctx.gains { seed_sample_gains(list, x + u * a, u) } else { seed_sample(list, x + u * a, u) };
+            k += 1;
+            continue;
+        };
+        let (p, v) = ([x + u * a, x + ctx.axes[j] * b], [u, ctx.axes[j]]);
+        [first[k], first[j]] = if ctx.gains { seed_sample_pair::<true>(list, p, v) } else { seed_sample_pair::<false>(list, p, v) };
+        k += 2;
+    }
 }
 
 /// A seed of a primitive of strength 1 alone, with no obstacle within reach, after a bulge-free

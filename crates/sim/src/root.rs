@@ -69,8 +69,8 @@ impl Method {
 /// fraction of a unit per substep, most seeds cost one evaluation instead of two or three.
 pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, track: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
     match method {
-        Method::Safeguarded => migrate_inner(t_prev, t_hi, tol, track, &mut eval, true),
-        Method::Bisection => migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, false),
+        Method::Safeguarded => migrate_inner(t_prev, t_hi, tol, track, None, &mut eval, true),
+        Method::Bisection => migrate_inner(t_prev, t_hi, tol, 0.0, None, &mut eval, false),
         Method::Newton | Method::Secant => {
             let clamp = |t: f64| if t.is_finite() { t.clamp(0.0, t_hi) } else { 0.5 * t_hi };
             let mut t = clamp(t_prev);
@@ -109,13 +109,32 @@ pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, t
 /// Migrates a seed from `t_prev` to a root in `[0, t_hi]`. `eval(t)` returns
 /// `(h, dh/dt, sample)`; `tol` bounds `|h|` at a root.
 pub fn migrate<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
-    migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, true)
+    migrate_inner(t_prev, t_hi, tol, 0.0, None, &mut eval, true)
 }
 
-fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
+/// Where a migration from `t_prev` makes its first evaluation (`t_prev` within `[0, t_hi]`).
+pub fn first_point(t_prev: f64, t_hi: f64) -> f64 {
+    if t_prev.is_finite() {
+        t_prev.clamp(0.0, t_hi)
+    } else {
+        0.5 * t_hi
+    }
+}
+
+/// `migrate_with(Method::Safeguarded, ..)` given its first evaluation, `eval(first_point(t_prev,
+/// t_hi))`, made already (two seeds of one sector evaluated together, `field_pair`): the same
+/// migration, one evaluation fewer to make.
+pub fn migrate_safeguarded_from<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, first: (f64, f64, S), mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
+    migrate_inner(t_prev, t_hi, tol, track, Some(first), &mut eval, true)
+}
+
+fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, first: Option<(f64, f64, S)>, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
     let tol_t = 1e-12 * t_hi.max(1.0);
-    let mut t = if t_prev.is_finite() { t_prev.clamp(0.0, t_hi) } else { 0.5 * t_hi };
-    let (mut h, mut dh, mut s) = eval(t);
+    let mut t = first_point(t_prev, t_hi);
+    let (mut h, mut dh, mut s) = match first {
+        Some(sample) => sample,
+        None => eval(t),
+    };
     let mut evals = 1;
     // Bracket ends: `inside` has h > 0, `outside` h < 0.
     let mut inside: Option<f64> = None;

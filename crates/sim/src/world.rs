@@ -73,12 +73,11 @@ use crate::influence::{assign_object_ids, IdScratch, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
 use crate::contact::Touching;
-use crate::migrate::{contact_output, migrate_primitive, Ctx, Pass, PrimOut};
+use crate::migrate::{contact_output, migrate_primitive, Ctx, Pass, PrimOut, Scratch};
 use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
 use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
 use crate::scene_file::{validate, SceneError};
-use crate::sector::Sectors;
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 use crate::tasks;
 
@@ -176,7 +175,7 @@ pub struct World {
     pub(crate) closing: ClosingSpeeds,
     pub(crate) outs: Vec<PrimOut>,
     /// Sector lists' scratch, one per migration task.
-    pub(crate) sectors: Vec<Sectors>,
+    pub(crate) sectors: Vec<Scratch>,
     /// The ranges of body primitives of a pass's tasks (`tasks::cut`).
     task_bounds: Vec<usize>,
     pub(crate) forces: Vec<DVec2>,
@@ -841,12 +840,12 @@ impl World {
         }
         let (seeds, sectors) = (&mut self.seeds, &mut self.sectors);
         self.pool.install(|| {
-            tasks::run(bounds, n, seeds, outs, sectors, &|first, s: &mut [Seed], o: &mut [PrimOut], sc: &mut Sectors| {
+            tasks::run(bounds, n, seeds, outs, sectors, &|first, s: &mut [Seed], o: &mut [PrimOut], sc: &mut Scratch| {
                 for (k, (s, o)) in s.chunks_mut(n).zip(o.iter_mut()).enumerate() {
                     let i = first + k;
                     match job {
                         Job::Migrate { pass, subset } if subset == Subset::All || affected[i] => migrate_primitive(&ctx, i, s, o, sc, pass),
-                        Job::Pieces if o.pieces_due => contact_output(&ctx, i, s, o, sc),
+                        Job::Pieces if o.pieces_due => contact_output(&ctx, i, s, o, &mut sc.sectors),
                         _ => {}
                     }
                 }

@@ -1,10 +1,12 @@
-//! `field::seed_sample` at two points over one list at once: two seeds of one sector (the same
-//! list) starting a migration, their points in the two lanes of packed doubles (SSE2, which
-//! every x86-64 processor has). Each lane runs the very operations of one evaluation in the
-//! list's order, and a term that does not reach a lane's point adds an exact `+0` to its sums
-//! (which never hold `-0`: they start at `+0`, and in round-to-nearest a sum is `-0` only when
-//! both terms are), so each lane's result has the bits of its own evaluation. A term's data is
-//! read once for both points, and its kernel costs one packed polynomial instead of two.
+//! `field::seed_sample` at several points over one list at once: seeds of one sector (the same
+//! list) starting a migration, their points in the lanes of packed doubles: two with SSE2
+//! (which every x86-64 processor has), four with AVX where the processor has it (found at run
+//! time). Each lane runs the very operations of one evaluation in the list's order (the same
+//! IEEE operations whatever the width, and no fused multiply-add), and a term that does not
+//! reach a lane's point adds an exact `+0` to its sums (which never hold `-0`: they start at
+//! `+0`, and in round-to-nearest a sum is `-0` only when both terms are), so each lane's result
+//! has the bits of its own evaluation on any processor. A term's data is read once for all the
+//! points, and its kernel costs one packed polynomial.
 
 use glam::DVec2;
 
@@ -18,156 +20,233 @@ pub fn seed_sample_pair<const GAINS: bool>(near: &[Near], p: [DVec2; 2], u: [DVe
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: SSE2 is part of x86-64 itself
-        unsafe { sse2::pair::<GAINS>(near, p, u) }
+        unsafe { sse2::lanes::<GAINS>(near, p, u) }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let one = |k: usize| if GAINS { crate::field::seed_sample_gains(near, p[k], u[k]) } else { crate::field::seed_sample(near, p[k], u[k]) };
-        [one(0), one(1)]
+        std::array::from_fn(|k| one::<GAINS>(near, p[k], u[k]))
     }
 }
 
+/// Whether `seed_sample_quad` evaluates its four points in one pass over the list (AVX);
+/// elsewhere it makes two pairs.
+pub fn quads() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `seed_sample_pair` at four points, to the bit: in the four lanes of AVX where `quads()`
+/// (its caller passes it), else as two pairs.
+#[inline]
+pub fn seed_sample_quad<const GAINS: bool>(near: &[Near], p: [DVec2; 4], u: [DVec2; 4], quads: bool) -> [(f64, f64, SeedSample); 4] {
+    #[cfg(target_arch = "x86_64")]
+    if quads {
+        // SAFETY: the caller found AVX (`quads`)
+        return unsafe { avx::lanes::<GAINS>(near, p, u) };
+    }
+    let _ = quads;
+    let [a, b] = seed_sample_pair::<GAINS>(near, [p[0], p[1]], [u[0], u[1]]);
+    let [c, d] = seed_sample_pair::<GAINS>(near, [p[2], p[3]], [u[2], u[3]]);
+    [a, b, c, d]
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn one<const GAINS: bool>(near: &[Near], p: DVec2, u: DVec2) -> (f64, f64, SeedSample) {
+    if GAINS {
+        crate::field::seed_sample_gains(near, p, u)
+    } else {
+        crate::field::seed_sample(near, p, u)
+    }
+}
+
+/// The lanes' evaluation, written once for every width: `$w` lanes of `V`, the vector ops
+/// (`zero`, `splat`, `add`, ...) those of `lane_ops` in the module that expands it.
 #[cfg(target_arch = "x86_64")]
-mod sse2 {
-    use std::arch::x86_64::*;
+macro_rules! lane_evaluation {
+    ($feature:literal, $w:literal) => {
+        use glam::DVec2;
 
-    use glam::DVec2;
+        use crate::field::{GainTerms, SeedSample};
+        use crate::kernel::ISO;
+        use crate::sector::{Kind, Near};
+        use crate::state::NONE;
 
-    use crate::field::{GainTerms, SeedSample};
-    use crate::kernel::ISO;
-    use crate::sector::{Kind, Near};
-    use crate::state::NONE;
-
-    #[target_feature(enable = "sse2")]
-    fn lanes(v: __m128d) -> [f64; 2] {
-        let mut out = [0.0; 2];
-        // SAFETY: `out` holds two doubles
-        unsafe { _mm_storeu_pd(out.as_mut_ptr(), v) };
-        out
-    }
-
-    #[target_feature(enable = "sse2")]
-    fn pair2(a: f64, b: f64) -> __m128d {
-        _mm_set_pd(b, a)
-    }
-
-    /// An object's group closes: where its blended field passed Iso in a lane, that lane's
-    /// contraction (and, with `GAINS`, its largest contracting group).
-    #[target_feature(enable = "sse2")]
-    #[allow(clippy::too_many_arguments)]
-    fn close<const GAINS: bool>(
-        acc: __m128d,
-        acc_d: __m128d,
-        group_b: __m128d,
-        group_obj: u32,
-        c_sum: &mut __m128d,
-        c_d: &mut __m128d,
-        best_b: &mut __m128d,
-        best_obj: &mut [u32; 2],
-    ) {
-        let over = _mm_cmpgt_pd(acc, _mm_set1_pd(ISO));
-        *c_sum = _mm_add_pd(*c_sum, _mm_and_pd(over, _mm_sub_pd(_mm_set1_pd(ISO), acc)));
-        *c_d = _mm_sub_pd(*c_d, _mm_and_pd(over, acc_d));
-        if GAINS {
-            let better = _mm_and_pd(over, _mm_cmpgt_pd(group_b, *best_b));
-            let mask = _mm_movemask_pd(better);
-            *best_b = _mm_or_pd(_mm_and_pd(better, group_b), _mm_andnot_pd(better, *best_b));
-            for (k, obj) in best_obj.iter_mut().enumerate() {
-                if mask & (1 << k) != 0 {
-                    *obj = group_obj;
+        /// An object's group closes: where its blended field passed Iso in a lane, that lane's
+        /// contraction (and, with `GAINS`, its largest contracting group).
+        #[target_feature(enable = $feature)]
+        #[allow(clippy::too_many_arguments)]
+        fn close<const GAINS: bool>(acc: V, acc_d: V, group_b: V, group_obj: u32, c_sum: &mut V, c_d: &mut V, best_b: &mut V, best_obj: &mut [u32; $w]) {
+            let over = gt(acc, splat(ISO));
+            *c_sum = add(*c_sum, and(over, sub(splat(ISO), acc)));
+            *c_d = sub(*c_d, and(over, acc_d));
+            if GAINS {
+                let better = and(over, gt(group_b, *best_b));
+                let mask = mask(better);
+                *best_b = or(and(better, group_b), andnot(better, *best_b));
+                for (k, obj) in best_obj.iter_mut().enumerate() {
+                    if mask & (1 << k) != 0 {
+                        *obj = group_obj;
+                    }
                 }
             }
         }
-    }
 
-    #[inline]
-    #[target_feature(enable = "sse2")]
-    pub(super) fn pair<const GAINS: bool>(near: &[Near], p: [DVec2; 2], u: [DVec2; 2]) -> [(f64, f64, SeedSample); 2] {
-        let zero = _mm_setzero_pd();
-        let iso = _mm_set1_pd(ISO);
-        let (px, py, ux, uy) = (pair2(p[0].x, p[1].x), pair2(p[0].y, p[1].y), pair2(u[0].x, u[1].x), pair2(u[0].y, u[1].y));
-        let mut s = [SeedSample { dominant_j: NONE, ..Default::default() }; 2];
-        let (mut own_b, mut group_b, mut best_b) = (zero, zero, zero);
-        let (mut group_obj, mut best_obj) = (NONE, [NONE; 2]);
-        let (mut own_sum, mut own_d, mut c_sum, mut c_d, mut acc, mut acc_d) = (zero, zero, zero, zero, zero, zero);
-        let (c1, c2, c3) = (_mm_set1_pd(-22.0 / 9.0), _mm_set1_pd(17.0 / 9.0), _mm_set1_pd(4.0 / 9.0));
-        let (d1, d2c) = (_mm_set1_pd(34.0 / 9.0), _mm_set1_pd(12.0 / 9.0));
-        let (one, two) = (_mm_set1_pd(1.0), _mm_set1_pd(2.0));
-        for n in near {
-            if n.new_group {
-                close::<GAINS>(acc, acc_d, group_b, group_obj, &mut c_sum, &mut c_d, &mut best_b, &mut best_obj);
-                acc = zero;
-                acc_d = zero;
-                if GAINS {
-                    (group_b, group_obj) = (zero, n.object);
-                }
-            }
-            let dx = _mm_sub_pd(px, _mm_set1_pd(n.pos.x));
-            let dy = _mm_sub_pd(py, _mm_set1_pd(n.pos.y));
-            let d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
-            // where `d2 >= R^2` the evaluation skips the term (a NaN distance does not)
-            let reached = _mm_cmpnge_pd(d2, _mm_set1_pd(n.r2));
-            let reached_bits = _mm_movemask_pd(reached);
-            if reached_bits == 0 {
-                continue;
-            }
-            let inv_r2 = _mm_set1_pd(n.inv_r2);
-            let q = _mm_mul_pd(d2, inv_r2);
-            // `kernel::wyvill_dq`: (0, 0) where `q >= 1`
-            let inside = _mm_and_pd(reached, _mm_cmpnge_pd(q, one));
-            let f = _mm_max_pd(_mm_add_pd(one, _mm_mul_pd(q, _mm_add_pd(c1, _mm_mul_pd(q, _mm_sub_pd(c2, _mm_mul_pd(q, c3)))))), zero);
-            let df = _mm_add_pd(c1, _mm_mul_pd(q, _mm_sub_pd(d1, _mm_mul_pd(q, d2c))));
-            let (f, df) = (_mm_and_pd(inside, f), _mm_and_pd(inside, df));
-            // `kernel::field_and_gradient_q`, then the gradient along the axis
-            let strength = _mm_set1_pd(n.strength);
-            let f = _mm_mul_pd(strength, f);
-            let g = _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(strength, df), two), inv_r2);
-            let fd = _mm_add_pd(_mm_mul_pd(_mm_mul_pd(dx, g), ux), _mm_mul_pd(_mm_mul_pd(dy, g), uy));
-            // a lane the term does not reach adds +0
-            let fd = _mm_and_pd(reached, fd);
-            let gained = if GAINS && n.gained { f } else { zero };
-            match n.kind {
-                Kind::Other => {
-                    acc = _mm_add_pd(acc, f);
-                    acc_d = _mm_add_pd(acc_d, fd);
-                    group_b = _mm_add_pd(group_b, gained);
-                }
-                kind => {
-                    own_sum = _mm_add_pd(own_sum, f);
-                    own_d = _mm_add_pd(own_d, fd);
-                    own_b = _mm_add_pd(own_b, gained);
-                    // (an own bulge neither makes the point foreign nor can invalidate it)
-                    if kind == Kind::OwnBulge {
-                        continue;
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub(super) fn lanes<const GAINS: bool>(near: &[Near], p: [DVec2; $w], u: [DVec2; $w]) -> [(f64, f64, SeedSample); $w] {
+            let z = zero();
+            let iso = splat(ISO);
+            let (px, py, ux, uy) = (load(p.map(|p| p.x)), load(p.map(|p| p.y)), load(u.map(|u| u.x)), load(u.map(|u| u.y)));
+            let mut s = [SeedSample { dominant_j: NONE, ..Default::default() }; $w];
+            let (mut own_b, mut group_b, mut best_b) = (z, z, z);
+            let (mut group_obj, mut best_obj) = (NONE, [NONE; $w]);
+            let (mut own_sum, mut own_d, mut c_sum, mut c_d, mut acc, mut acc_d) = (z, z, z, z, z, z);
+            let (c1, c2, c3) = (splat(-22.0 / 9.0), splat(17.0 / 9.0), splat(4.0 / 9.0));
+            let (d1, d2c) = (splat(34.0 / 9.0), splat(12.0 / 9.0));
+            let (one, two) = (splat(1.0), splat(2.0));
+            for n in near {
+                if n.new_group {
+                    close::<GAINS>(acc, acc_d, group_b, group_obj, &mut c_sum, &mut c_d, &mut best_b, &mut best_obj);
+                    acc = z;
+                    acc_d = z;
+                    if GAINS {
+                        (group_b, group_obj) = (z, n.object);
                     }
-                    let f = lanes(f);
-                    for (k, s) in s.iter_mut().enumerate().filter(|&(k, _)| reached_bits & (1 << k) != 0) {
-                        s.foreign |= matches!(kind, Kind::SameBody | Kind::SameBulge);
-                        if kind == Kind::Own {
-                            s.own = f[k];
-                        } else if kind == Kind::SameBody && f[k] > s.dominant {
-                            s.dominant = f[k];
-                            s.dominant_j = n.j;
+                }
+                let dx = sub(px, splat(n.pos.x));
+                let dy = sub(py, splat(n.pos.y));
+                let d2 = add(mul(dx, dx), mul(dy, dy));
+                // where `d2 >= R^2` the evaluation skips the term (a NaN distance does not)
+                let reached = nge(d2, splat(n.r2));
+                let reached_bits = mask(reached);
+                if reached_bits == 0 {
+                    continue;
+                }
+                let inv_r2 = splat(n.inv_r2);
+                let q = mul(d2, inv_r2);
+                // `kernel::wyvill_dq`: (0, 0) where `q >= 1`
+                let inside = and(reached, nge(q, one));
+                let f = max(add(one, mul(q, add(c1, mul(q, sub(c2, mul(q, c3)))))), z);
+                let df = add(c1, mul(q, sub(d1, mul(q, d2c))));
+                let (f, df) = (and(inside, f), and(inside, df));
+                // `kernel::field_and_gradient_q`, then the gradient along the axis
+                let strength = splat(n.strength);
+                let f = mul(strength, f);
+                let g = mul(mul(mul(strength, df), two), inv_r2);
+                let fd = add(mul(mul(dx, g), ux), mul(mul(dy, g), uy));
+                // a lane the term does not reach adds +0
+                let fd = and(reached, fd);
+                let gained = if GAINS && n.gained { f } else { z };
+                match n.kind {
+                    Kind::Other => {
+                        acc = add(acc, f);
+                        acc_d = add(acc_d, fd);
+                        group_b = add(group_b, gained);
+                    }
+                    kind => {
+                        own_sum = add(own_sum, f);
+                        own_d = add(own_d, fd);
+                        own_b = add(own_b, gained);
+                        // (an own bulge neither makes the point foreign nor can invalidate it)
+                        if kind == Kind::OwnBulge {
+                            continue;
+                        }
+                        let f = store(f);
+                        for (k, s) in s.iter_mut().enumerate().filter(|&(k, _)| reached_bits & (1 << k) != 0) {
+                            s.foreign |= matches!(kind, Kind::SameBody | Kind::SameBulge);
+                            if kind == Kind::Own {
+                                s.own = f[k];
+                            } else if kind == Kind::SameBody && f[k] > s.dominant {
+                                s.dominant = f[k];
+                                s.dominant_j = n.j;
+                            }
                         }
                     }
                 }
             }
+            close::<GAINS>(acc, acc_d, group_b, group_obj, &mut c_sum, &mut c_d, &mut best_b, &mut best_obj);
+            let g = add(own_sum, c_sum);
+            let slope = store(add(own_d, c_d));
+            let (g, c, h) = (store(g), store(c_sum), store(sub(g, iso)));
+            let (own_b, best_b) = (store(own_b), store(best_b));
+            std::array::from_fn(|k| {
+                let mut s = s[k];
+                s.g = g[k];
+                s.contraction = c[k];
+                if GAINS {
+                    s.gains = GainTerms { slope: slope[k], own: own_b[k], other: best_b[k], other_object: best_obj[k] };
+                }
+                (h[k], slope[k], s)
+            })
         }
-        close::<GAINS>(acc, acc_d, group_b, group_obj, &mut c_sum, &mut c_d, &mut best_b, &mut best_obj);
-        let g = _mm_add_pd(own_sum, c_sum);
-        let slope = lanes(_mm_add_pd(own_d, c_d));
-        let (g, c, h) = (lanes(g), lanes(c_sum), lanes(_mm_sub_pd(g, iso)));
-        let (own_b, best_b) = (lanes(own_b), lanes(best_b));
-        std::array::from_fn(|k| {
-            let mut s = s[k];
-            s.g = g[k];
-            s.contraction = c[k];
-            if GAINS {
-                s.gains = GainTerms { slope: slope[k], own: own_b[k], other: best_b[k], other_object: best_obj[k] };
+    };
+}
+
+/// The vector ops `lane_evaluation` reads, each one intrinsic with `$feature`: the binary ones
+/// as `name = intrinsic`.
+#[cfg(target_arch = "x86_64")]
+macro_rules! lane_ops {
+    ($feature:literal, $w:literal, $v:ty, load = $load:ident, store = $store:ident, zero = $zero:ident, splat = $splat:ident, mask = $mask:ident; $($name:ident = $op:expr),*) => {
+        type V = $v;
+
+        #[target_feature(enable = $feature)]
+        fn load(x: [f64; $w]) -> V {
+            // SAFETY: `x` holds one double a lane
+            unsafe { $load(x.as_ptr()) }
+        }
+        #[target_feature(enable = $feature)]
+        fn store(v: V) -> [f64; $w] {
+            let mut out = [0.0; $w];
+            // SAFETY: `out` holds one double a lane
+            unsafe { $store(out.as_mut_ptr(), v) };
+            out
+        }
+        #[target_feature(enable = $feature)]
+        fn zero() -> V {
+            $zero()
+        }
+        #[target_feature(enable = $feature)]
+        fn splat(x: f64) -> V {
+            $splat(x)
+        }
+        #[target_feature(enable = $feature)]
+        fn mask(v: V) -> i32 {
+            $mask(v)
+        }
+        $(
+            #[target_feature(enable = $feature)]
+            fn $name(a: V, b: V) -> V {
+                $op(a, b)
             }
-            (h[k], slope[k], s)
-        })
-    }
+        )*
+    };
+}
+
+/// Two lanes: SSE2. `gt` is `a > b` (false for NaN), `nge` is `!(a >= b)` (true for NaN).
+#[cfg(target_arch = "x86_64")]
+mod sse2 {
+    use std::arch::x86_64::*;
+
+    lane_ops!("sse2", 2, __m128d, load = _mm_loadu_pd, store = _mm_storeu_pd, zero = _mm_setzero_pd, splat = _mm_set1_pd, mask = _mm_movemask_pd;
+        add = _mm_add_pd, sub = _mm_sub_pd, mul = _mm_mul_pd, max = _mm_max_pd, and = _mm_and_pd, or = _mm_or_pd, andnot = _mm_andnot_pd, gt = _mm_cmpgt_pd, nge = _mm_cmpnge_pd);
+    lane_evaluation!("sse2", 2);
+}
+
+/// Four lanes: AVX, its comparisons SSE2's (`cmpgt` is `GT_OS`, `cmpnge` is `NGE_US`).
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use std::arch::x86_64::*;
+
+    lane_ops!("avx", 4, __m256d, load = _mm256_loadu_pd, store = _mm256_storeu_pd, zero = _mm256_setzero_pd, splat = _mm256_set1_pd, mask = _mm256_movemask_pd;
+        add = _mm256_add_pd, sub = _mm256_sub_pd, mul = _mm256_mul_pd, max = _mm256_max_pd, and = _mm256_and_pd, or = _mm256_or_pd, andnot = _mm256_andnot_pd,
+        gt = _mm256_cmp_pd::<_CMP_GT_OS>, nge = _mm256_cmp_pd::<_CMP_NGE_US>);
+    lane_evaluation!("avx", 4);
 }
 
 #[cfg(test)]
@@ -237,6 +316,26 @@ mod tests {
                 prop_assert_eq!(bits(&gains[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
             }
         }
+
+        /// So does each lane of a quad, in AVX's four lanes (where the processor has it) and as
+        /// two pairs.
+        #[test]
+        fn a_quad_gives_each_points_own_bits(
+            terms in prop::collection::vec((-60.0..60.0f64, -60.0..60.0f64, 10.0..80.0f64, 0.0..3.0f64, 0u8..20, any::<bool>()), 1..30),
+            points in prop::collection::vec((-70.0..70.0f64, -70.0..70.0f64, 0.0..std::f64::consts::TAU), 4),
+        ) {
+            let near = list(&terms);
+            let p: [DVec2; 4] = std::array::from_fn(|k| DVec2::new(points[k].0, points[k].1));
+            let u: [DVec2; 4] = std::array::from_fn(|k| DVec2::from_angle(points[k].2));
+            for wide in [quads(), false] {
+                let quad = seed_sample_quad::<false>(&near, p, u, wide);
+                let gains = seed_sample_quad::<true>(&near, p, u, wide);
+                for k in 0..4 {
+                    prop_assert_eq!(bits(&quad[k]), bits(&seed_sample(&near, p[k], u[k])));
+                    prop_assert_eq!(bits(&gains[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
+                }
+            }
+        }
     }
 
     #[test]
@@ -249,5 +348,12 @@ mod tests {
         }
         // the first point lies in the other object's disc and is contracted, the second is not
         assert!(pair[0].2.contraction < 0.0 && pair[1].2.contraction == 0.0);
+        // and in a quad, with a point at the disc's edge (d2 = R^2 exactly, skipped) and a NaN
+        let p = [p[0], p[1], DVec2::new(10.0, 0.0), DVec2::new(f64::NAN, 0.0)];
+        let u = [u[0], u[1], DVec2::Y, DVec2::Y];
+        let quad = seed_sample_quad::<true>(&near, p, u, quads());
+        for k in 0..4 {
+            assert_eq!(bits(&quad[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
+        }
     }
 }

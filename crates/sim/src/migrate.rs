@@ -8,7 +8,7 @@ use glam::DVec2;
 use crate::contact::{ContactPiece, Pieces};
 use crate::jacobian::RowShare;
 use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sample_gains, GainTerms, SeedSample, OUT_OF_REACH};
-use crate::field_pair::seed_sample_pair;
+use crate::field_pair::{quads, seed_sample_pair, seed_sample_quad};
 use crate::obstacle::Hit;
 use crate::sector::{Near, Sectors, SEEDS_PER_SECTOR};
 use crate::kernel::ISO;
@@ -449,11 +449,13 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
 }
 
 /// The first evaluation of each seed that `plan` migrates, into `first` (at the point where its
-/// migration starts, `root::first_point`): two seeds of one sector together where both read
-/// the sector's list there (`field_pair`), else one by one.
+/// migration starts, `root::first_point`): consecutive seeds of one sector together where they
+/// all read the sector's list there (`field_pair`), four where the processor takes quads, else
+/// two, else one by one.
 fn first_evaluations(ctx: &Ctx, x: DVec2, sectors: &Sectors, plan: &[Plan], first: &mut Vec<(f64, f64, SeedSample)>) {
     let n = plan.len();
     first.resize(n, Default::default());
+    let wide = quads();
     let at = |k: usize| match plan[k] {
         Plan::Migrates { t_hi, start, .. } => Some(first_point(start, t_hi)),
         _ => None,
@@ -464,17 +466,39 @@ fn first_evaluations(ctx: &Ctx, x: DVec2, sectors: &Sectors, plan: &[Plan], firs
             k += 1;
             continue;
         };
-        let (u, list) = (ctx.axes[k], sectors.list(k, a));
-        let j = k + 1;
-        let partner = if j < n && j / SEEDS_PER_SECTOR == k / SEEDS_PER_SECTOR { at(j).filter(|&b| std::ptr::eq(list, sectors.list(j, b))) } else { None };
-        let Some(b) = partner else {
-            first[k] = if ctx.gains { seed_sample_gains(list, x + u * a, u) } else { seed_sample(list, x + u * a, u) };
-            k += 1;
-            continue;
-        };
-        let (p, v) = ([x + u * a, x + ctx.axes[j] * b], [u, ctx.axes[j]]);
-        [first[k], first[j]] = if ctx.gains { seed_sample_pair::<true>(list, p, v) } else { seed_sample_pair::<false>(list, p, v) };
-        k += 2;
+        let list = sectors.list(k, a);
+        // the seeds after `k` that start where they read `list`, within its sector
+        let end = (k / SEEDS_PER_SECTOR + 1) * SEEDS_PER_SECTOR;
+        let mut t = [a; 4];
+        let mut m = 1;
+        while m < if wide { 4 } else { 2 } && k + m < end.min(n) {
+            match at(k + m).filter(|&b| std::ptr::eq(list, sectors.list(k + m, b))) {
+                Some(b) => t[m] = b,
+                None => break,
+            }
+            m += 1;
+        }
+        // three seeds take a quad, the third's point in the fourth lane too (the lanes are
+        // independent), rather than a pair and one alone
+        let lane = |l: usize| if m == 3 && l == 3 { 2 } else { l };
+        let point = |l: usize| x + ctx.axes[k + lane(l)] * t[lane(l)];
+        match m {
+            3 | 4 if wide => {
+                let (p, v) = (std::array::from_fn(point), std::array::from_fn(|l| ctx.axes[k + lane(l)]));
+                let out = if ctx.gains { seed_sample_quad::<true>(list, p, v, true) } else { seed_sample_quad::<false>(list, p, v, true) };
+                first[k..k + m].copy_from_slice(&out[..m]);
+            }
+            2 | 3 => {
+                let (p, v) = ([point(0), point(1)], [ctx.axes[k], ctx.axes[k + 1]]);
+                [first[k], first[k + 1]] = if ctx.gains { seed_sample_pair::<true>(list, p, v) } else { seed_sample_pair::<false>(list, p, v) };
+                m = 2;
+            }
+            _ => {
+                let u = ctx.axes[k];
+                first[k] = if ctx.gains { seed_sample_gains(list, point(0), u) } else { seed_sample(list, point(0), u) };
+            }
+        }
+        k += m;
     }
 }
 

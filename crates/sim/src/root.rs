@@ -128,6 +128,11 @@ pub fn migrate_safeguarded_from<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track
     migrate_inner(t_prev, t_hi, tol, track, Some(first), &mut eval, true)
 }
 
+/// Inlined into each caller (session 24): a seed's sample (up to 72 bytes with the gain terms)
+/// then moves from its first evaluation to the seed without the copies of a call, and the
+/// migration costs about 80 instructions less (`funnel-36-high`: 5.0 M over 64,600 migrations;
+/// callgrind, 3.1% of 30 steps, and 4.0% of 5 landing `rain-1000` steps).
+#[inline(always)]
 fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, first: Option<(f64, f64, S)>, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
     let tol_t = 1e-12 * t_hi.max(1.0);
     let mut t = first_point(t_prev, t_hi);

@@ -231,8 +231,8 @@ pub struct Scratch {
 }
 
 /// What a seed's migration does, found before any seed moves: the seeds that migrate make
-/// their first evaluations there, two of one sector together (`field_pair`, the same bits as
-/// one by one) where both start where they read the sector's list.
+/// their first evaluations there, two or four of one sector together (`field_pair`, the same
+/// bits as one by one) where they all start where they read the sector's list.
 #[derive(Clone, Copy, Debug)]
 enum Plan {
     /// No changed bulge reaches it (`Ctx::changed`).

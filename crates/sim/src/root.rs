@@ -122,7 +122,7 @@ pub fn first_point(t_prev: f64, t_hi: f64) -> f64 {
 }
 
 /// `migrate_with(Method::Safeguarded, ..)` given its first evaluation, `eval(first_point(t_prev,
-/// t_hi))`, made already (two seeds of one sector evaluated together, `field_pair`): the same
+/// t_hi))`, made already (seeds of one sector evaluated together, `field_pair`): the same
 /// migration, one evaluation fewer to make.
 pub fn migrate_safeguarded_from<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, first: (f64, f64, S), mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
     migrate_inner(t_prev, t_hi, tol, track, Some(first), &mut eval, true)

@@ -488,10 +488,10 @@ fn first_evaluations(ctx: &Ctx, x: DVec2, sectors: &Sectors, plan: &[Plan], firs
                 let out = if ctx.gains { seed_sample_quad::<true>(list, p, v, true) } else { seed_sample_quad::<false>(list, p, v, true) };
                 first[k..k + m].copy_from_slice(&out[..m]);
             }
-            2 | 3 => {
+            // (without quads the run stops at two)
+            2 => {
                 let (p, v) = ([point(0), point(1)], [ctx.axes[k], ctx.axes[k + 1]]);
                 [first[k], first[k + 1]] = if ctx.gains { seed_sample_pair::<true>(list, p, v) } else { seed_sample_pair::<false>(list, p, v) };
-                m = 2;
             }
             _ => {
                 let u = ctx.axes[k];

@@ -9,7 +9,7 @@ use crate::contact::{ContactPiece, Pieces};
 use crate::jacobian::RowShare;
 use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sample_gains, GainTerms, SeedSample, OUT_OF_REACH};
 use crate::field_pair::{quads, seed_sample_pair, seed_sample_quad};
-use crate::obstacle::Hit;
+use crate::obstacle::{Hit, Rays};
 use crate::sector::{Near, Sectors, SEEDS_PER_SECTOR};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
@@ -69,7 +69,8 @@ pub struct PrimOut {
     pub gains: Vec<GainTerms>,
     /// Its share of its object's row in the correction passes' Jacobian, from `gains`.
     pub share: RowShare,
-    near: Vec<u16>,
+    /// Its obstacle rays, kept while its centre stays where they were cast from.
+    rays: Rays,
     /// The changed bulges that may reach a seed (centre, `R^2`), and whether one reaches each
     /// seed where it starts (`Ctx::changed`; reused).
     changed: Vec<(DVec2, f64)>,
@@ -257,9 +258,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     let x = prims.pos[i];
     let r = prims.radius[i];
     let nbrs = ctx.nbrs.of(i);
-    let has_obstacles = !ctx.obstacles.is_empty();
-    let near_walls = has_obstacles && ctx.obstacles.near(x, r, &mut out.near);
-    let check_obstacles = near_walls || !out.near.is_empty();
+    let check_obstacles = out.rays.cast(ctx.obstacles, x, r, ctx.axes);
     let mut load = LoadTensor::default();
     // A primitive alone needs no root finding: its seeds sit where its own field is Iso,
     // f(q) = 1/2 at q = 1/4 (for strength 1: t = R / 2), or where an obstacle stops them first.
@@ -301,7 +300,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 return Plan::Unreached;
             }
             let u = ctx.axes[k];
-            let hit = if check_obstacles { ctx.obstacles.ray(x, u, r, near_walls, &out.near) } else { None };
+            let hit = if check_obstacles { out.rays.hit(k, r) } else { None };
             let t_hi = hit.map_or(r, |h| h.t);
             let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
             // A root of the primitive's own field and bulges alone, which ride with its centre,
@@ -331,7 +330,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     for (k, seed) in seeds.iter_mut().enumerate() {
         if alone {
             let u = ctx.axes[k];
-            let hit = if check_obstacles { ctx.obstacles.ray(x, u, 0.5 * r, near_walls, &out.near) } else { None };
+            let hit = if check_obstacles { out.rays.hit(k, 0.5 * r) } else { None };
             let Some(hit) = hit else {
                 // the root of its own field alone, and so of its own terms (it has no bulges)
                 *seed = match pass {
@@ -583,8 +582,7 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
         out.load = 0.0;
         return;
     }
-    let near_walls = !ctx.obstacles.is_empty() && ctx.obstacles.near(x, r, &mut out.near);
-    let check_obstacles = near_walls || !out.near.is_empty();
+    let check_obstacles = out.rays.cast(ctx.obstacles, x, r, ctx.axes);
     // lists of the contracting objects at the squashed seeds alone: full sector lists cost
     // more to build than the pieces save (callgrind, 240 steps of `funnel-36-high`)
     sectors.build_contracting(prims, ctx.nbrs.of(i), i, x, ctx.axes, |k| if seeds[k].contracted && seeds[k].valid() && seeds[k].c < 0.0 { seeds[k].t } else { f64::NAN }, r);
@@ -594,7 +592,7 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
             continue;
         }
         let u = ctx.axes[k];
-        let wall = if check_obstacles && seed.flags & flags::CLAMPED != 0 { ctx.obstacles.ray(x, u, r, near_walls, &out.near).map(|h| h.normal) } else { None };
+        let wall = if check_obstacles && seed.flags & flags::CLAMPED != 0 { out.rays.hit(k, r).map(|h| h.normal) } else { None };
         seed_pieces(ctx, i, seed, u, wall, sectors.list(k, seed.t), out, &mut load);
     }
     out.load = load.largest();

@@ -53,6 +53,57 @@ pub struct Hit {
     pub normal: DVec2,
 }
 
+/// A primitive's obstacle rays: along each seed axis from its centre, the first obstacle short
+/// of its radius of influence (`Obstacles::ray`), with the segments within that reach
+/// (`Obstacles::near`). They depend on the centre and the radius alone (the obstacles are the
+/// world's, fixed), so they are kept while both are the bits they were cast from: the passes of
+/// a bulge update, and the contact pieces after them, read them again instead of casting each
+/// seed's ray in every pass (3% of `funnel-36-high`'s instructions).
+#[derive(Clone, Debug)]
+pub struct Rays {
+    at: DVec2,
+    reach: f64,
+    /// Whether a box wall is within reach (`Obstacles::near`).
+    pub walls: bool,
+    /// The segments within reach.
+    pub near: Vec<u16>,
+    /// Each axis' first hit, where any obstacle is within reach (else empty).
+    hits: Vec<Option<Hit>>,
+}
+
+impl Default for Rays {
+    fn default() -> Self {
+        Rays { at: DVec2::NAN, reach: f64::NAN, walls: false, near: Vec::new(), hits: Vec::new() }
+    }
+}
+
+impl Rays {
+    /// Casts the rays from `at` along `axes` over `reach`, unless they were cast from these very
+    /// bits; returns whether any obstacle is within reach (then `hit` answers for every axis).
+    pub fn cast(&mut self, obstacles: &Obstacles, at: DVec2, reach: f64, axes: &[DVec2]) -> bool {
+        let same = at.x.to_bits() == self.at.x.to_bits() && at.y.to_bits() == self.at.y.to_bits() && reach.to_bits() == self.reach.to_bits();
+        if !same {
+            (self.at, self.reach) = (at, reach);
+            self.walls = !obstacles.is_empty() && obstacles.near(at, reach, &mut self.near);
+            if obstacles.is_empty() {
+                self.near.clear();
+            }
+            self.hits.clear();
+            if self.walls || !self.near.is_empty() {
+                self.hits.extend(axes.iter().map(|&u| obstacles.ray(at, u, reach, self.walls, &self.near)));
+            }
+        }
+        !self.hits.is_empty()
+    }
+
+    /// The first obstacle along axis `k` short of `t_max` (at most the reach the rays were cast
+    /// over): `Obstacles::ray` over `t_max`, the same hit, as the nearest hit short of the reach
+    /// is the nearest short of any shorter distance where it lies within that.
+    pub fn hit(&self, k: usize, t_max: f64) -> Option<Hit> {
+        self.hits[k].filter(|h| h.t < t_max)
+    }
+}
+
 /// The resolved static colliders of a world.
 #[derive(Clone, Debug, Default)]
 pub struct Obstacles {
@@ -271,6 +322,39 @@ mod tests {
         let h = o.ray(DVec2::new(100.0, 30.0), DVec2::Y, 80.0, false, &[0]).unwrap();
         assert!((h.t - 70.0).abs() < 1e-12 && (h.normal - DVec2::NEG_Y).length() < 1e-12);
         assert!(o.ray(DVec2::new(300.0, 30.0), DVec2::Y, 80.0, false, &[0]).is_none());
+    }
+
+    #[test]
+    fn kept_rays_are_the_rays_cast_from_where_the_centre_is() {
+        let specs = [ObstacleSpec::Box, ObstacleSpec::Segment((0.0, 100.0), (200.0, 100.0)), ObstacleSpec::Segment((150.0, 0.0), (250.0, 90.0))];
+        let o = Obstacles::from_specs(&specs, DVec2::splat(700.0));
+        let axes: Vec<DVec2> = (0..60).map(|k| DVec2::from_angle(k as f64 * std::f64::consts::TAU / 60.0)).collect();
+        let mut rays = Rays::default();
+        let reach = 80.0;
+        let mut near = Vec::new();
+        // near the floor, under a segment and beside another; then in the open; then back
+        for p in [DVec2::new(160.0, 40.0), DVec2::new(160.0, 40.0), DVec2::new(400.0, 400.0), DVec2::new(10.0, 60.0), DVec2::new(160.0, 40.0)] {
+            let walls = o.near(p, reach, &mut near);
+            let any = rays.cast(&o, p, reach, &axes);
+            assert_eq!(any, walls || !near.is_empty(), "{p}");
+            assert_eq!((rays.walls, &rays.near), (walls, &near));
+            if !any {
+                continue;
+            }
+            let mut hits = 0;
+            for (k, &u) in axes.iter().enumerate() {
+                // over the reach and over half of it (a lone primitive's seeds), hit for hit
+                for t_max in [reach, 0.5 * reach, 0.31 * reach] {
+                    assert_eq!(rays.hit(k, t_max), o.ray(p, u, t_max, walls, &near), "{p} axis {k} over {t_max}");
+                }
+                hits += rays.hit(k, reach).is_some() as usize;
+            }
+            assert!(hits > 0, "{p}");
+        }
+        // nothing to hit in a world without obstacles
+        let none = Obstacles::from_specs(&[], DVec2::splat(700.0));
+        assert!(!rays.cast(&none, DVec2::new(10.0, 10.0), reach, &axes));
+        assert!(rays.near.is_empty() && !rays.walls);
     }
 
     #[test]

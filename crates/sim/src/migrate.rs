@@ -9,7 +9,7 @@ use crate::contact::{ContactPiece, Pieces};
 use crate::jacobian::RowShare;
 use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sample_gains, GainTerms, SeedSample, OUT_OF_REACH};
 use crate::field_pair::{quads, seed_sample_pair, seed_sample_quad};
-use crate::obstacle::{Hit, Rays};
+use crate::obstacle::Rays;
 use crate::sector::{Near, Sectors, SEEDS_PER_SECTOR};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
@@ -240,8 +240,9 @@ enum Plan {
     Unreached,
     /// It keeps its rigid root (below).
     Keeps,
-    /// It migrates from `start` within `[0, t_hi]` (`hit`, the obstacle its axis meets).
-    Migrates { hit: Option<Hit>, t_hi: f64, start: f64 },
+    /// It migrates from `start` within `[0, t_hi]` (the obstacle its axis meets there, or its
+    /// radius of influence: `PrimOut::rays` holds the hit).
+    Migrates { t_hi: f64, start: f64 },
 }
 
 /// Migrates the seeds of body primitive `i` and computes its contact output.
@@ -319,7 +320,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             if ctx.reuse && start < t_hi && seed.flags & rigid != 0 && own_terms_only(sectors.list(k, start), x + u * start) {
                 Plan::Keeps
             } else {
-                Plan::Migrates { hit, t_hi, start }
+                Plan::Migrates { t_hi, start }
             }
         }));
         if ctx.method == Method::Safeguarded {
@@ -371,7 +372,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 out.kept += 1;
                 continue;
             }
-            Plan::Migrates { hit, t_hi, start } => (hit, t_hi, start),
+            Plan::Migrates { t_hi, start } => (if check_obstacles { out.rays.hit(k, r) } else { None }, t_hi, start),
         };
         let u = ctx.axes[k];
         let (tol, track, safeguarded) = (ctx.tolerance, ctx.track * r, ctx.method == Method::Safeguarded);

@@ -64,9 +64,9 @@ pub struct Rays {
     at: DVec2,
     reach: f64,
     /// Whether a box wall is within reach (`Obstacles::near`).
-    pub walls: bool,
+    walls: bool,
     /// The segments within reach.
-    pub near: Vec<u16>,
+    near: Vec<u16>,
     /// Each axis' first hit, where any obstacle is within reach (else empty).
     hits: Vec<Option<Hit>>,
 }

@@ -84,10 +84,7 @@ impl Rays {
         let same = at.x.to_bits() == self.at.x.to_bits() && at.y.to_bits() == self.at.y.to_bits() && reach.to_bits() == self.reach.to_bits();
         if !same {
             (self.at, self.reach) = (at, reach);
-            self.walls = !obstacles.is_empty() && obstacles.near(at, reach, &mut self.near);
-            if obstacles.is_empty() {
-                self.near.clear();
-            }
+            self.walls = obstacles.near(at, reach, &mut self.near);
             self.hits.clear();
             if self.walls || !self.near.is_empty() {
                 self.hits.extend(axes.iter().map(|&u| obstacles.ray(at, u, reach, self.walls, &self.near)));

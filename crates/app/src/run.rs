@@ -150,9 +150,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     if let Some(p) = &args.export_state {
         let mut state = world.save_state();
-        // the exported area is the reference quadrature's
-        for o in &mut state.objects {
-            o.area = isoblob_sim::area::reference_area(&world.frame(), o.id);
+        // the exported area is the reference quadrature's (the saved objects are the world's,
+        // in the frame's order, which `reference_areas` keeps)
+        for (o, a) in state.objects.iter_mut().zip(world.reference_areas()) {
+            o.area = a;
         }
         isoblob_sim::state_file::save_state_file(p, &state).with_context(|| format!("{}: cannot write the state file", p.display()))?;
     }

@@ -14,6 +14,7 @@
 
 use glam::DVec2;
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 
 use crate::frame::Frame;
 use crate::grid::Grid;
@@ -110,12 +111,23 @@ pub fn object_bounds(frame: &Frame, object: u32) -> Option<(DVec2, DVec2)> {
 /// on the row at height `y`, integrated by adaptive Simpson on rows a quarter unit apart, so the
 /// jumps of `L` (a flat floor) and its square-root tips are refined until they do not matter.
 pub fn reference_area(frame: &Frame, object: u32) -> f64 {
-    let Some((lo, hi)) = object_bounds(frame, object) else { return 0.0 };
+    reference_area_with(&FieldProbe::new(*frame), frame, object)
+}
+
+/// [`reference_area`] of each of the frame's objects, in its object order, the objects shared
+/// out over the current rayon pool with one probe (each is its own quadrature: the same bits
+/// on any thread count).
+pub fn reference_areas(frame: &Frame) -> Vec<f64> {
     let probe = FieldProbe::new(*frame);
+    frame.objects.par_iter().map(|o| reference_area_with(&probe, frame, o.id)).collect()
+}
+
+fn reference_area_with(probe: &FieldProbe, frame: &Frame, object: u32) -> f64 {
+    let Some((lo, hi)) = object_bounds(frame, object) else { return 0.0 };
     let ext = hi - lo;
     let h = (ext.max_element() / 400.0).min(0.25);
     let cols = (ext.x / h).ceil() as usize;
-    let chord = |y: f64| chord_length(&probe, object, lo.x, hi.x, cols, y);
+    let chord = |y: f64| chord_length(probe, object, lo.x, hi.x, cols, y);
     let rows = (ext.y / h).ceil() as usize;
     let hy = ext.y / rows as f64;
     let eps = 1e-5 * hy * ext.x;

@@ -11,7 +11,7 @@ use glam::DVec2;
 
 use crate::kernel::{field_and_gradient_q, ISO};
 use crate::sector::{group_end, Kind, Near};
-use crate::state::{Primitives, NONE};
+use crate::state::NONE;
 
 /// What one evaluation tells about the point, besides `G` itself.
 #[derive(Clone, Copy, Debug, Default)]
@@ -174,13 +174,14 @@ pub fn own_terms_only(near: &[Near], p: DVec2) -> bool {
 pub const OUT_OF_REACH: f64 = -1.0;
 
 /// One object that contracts a seed at `P`: its blended field there, the field's gradient, its
-/// field-weighted velocity, its strongest primitive, and its members in the neighbour list.
+/// strongest primitive, and its members in the neighbour list. (The pieces take the members'
+/// field-weighted velocity where they are evaluated, `contact::Pieces`; until session 26 this
+/// summed it too, at every piece, for no reader.)
 #[derive(Clone, Copy, Debug)]
 pub struct Contracting<'a> {
     pub object: u32,
     pub field: f64,
     pub gradient: DVec2,
-    pub velocity: DVec2,
     pub strongest: u32,
     pub members: &'a [Near],
 }
@@ -189,14 +190,13 @@ pub struct Contracting<'a> {
 /// neighbours (all of `i`'s, or a list keeping every one that reaches `p`; see `seed_sample`),
 /// with each member's field `F_j(p)` (in `weights`, a reused buffer; `OUT_OF_REACH` where it does
 /// not reach, so that a member in reach with a field of 0 can be told from one out of reach).
-/// `prims` gives the neighbours' velocities.
-pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, weights: &mut Vec<f64>, mut f: impl FnMut(Contracting<'a>, &[f64])) {
+pub fn for_each_contracting<'a>(near: &'a [Near], p: DVec2, weights: &mut Vec<f64>, mut f: impl FnMut(Contracting<'a>, &[f64])) {
     let mut k = 0;
     while k < near.len() {
         let e = group_end(near, k);
         if near[k].kind == Kind::Other {
             let members = &near[k..e];
-            let (mut field, mut gradient, mut vel) = (0.0, DVec2::ZERO, DVec2::ZERO);
+            let (mut field, mut gradient) = (0.0, DVec2::ZERO);
             let (mut best, mut strongest) = (0.0, NONE);
             weights.clear();
             for n in members {
@@ -210,14 +210,13 @@ pub fn for_each_contracting<'a>(prims: &Primitives, near: &'a [Near], p: DVec2, 
                 weights.push(fj);
                 field += fj;
                 gradient += gj;
-                vel += prims.vel[n.j as usize] * fj;
                 if fj > best {
                     best = fj;
                     strongest = n.j;
                 }
             }
             if field > ISO {
-                f(Contracting { object: members[0].object, field, gradient, velocity: vel / field, strongest, members }, weights);
+                f(Contracting { object: members[0].object, field, gradient, strongest, members }, weights);
             }
         }
         k = e;

@@ -349,7 +349,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let squashed = if c < 0.0 { flags::SQUASHED } else { 0 };
             *seed = Seed { t, t0, t_eq, c, flags: flags::VALID | flags::CLAMPED | squashed, evals: 0, dominated_by: NONE, c_obstacle: c, contracted: false };
             // its obstacle piece (it has no other), whether or not the pass leaves pieces for later
-            seed_pieces(ctx, i, seed, u, Some(hit.normal), &[], out, &mut load);
+            if has_pieces(seed) {
+                seed_pieces(ctx, i, seed, u, Some(hit.normal), &[], out, &mut load);
+            }
             continue;
         }
         let (hit, t_hi, start) = match plan[k] {
@@ -429,7 +431,9 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             c_obstacle,
             contracted: s.contraction < 0.0,
         };
-        if ctx.pieces {
+        // the others make no call and read no list (the calls that returned at once cost 1% of
+        // a landing `rain-1000` step's instructions)
+        if ctx.pieces && has_pieces(seed) {
             seed_pieces(ctx, i, seed, u, hit.map(|h| h.normal), sectors.list(k, m.t), out, &mut load);
         }
     }
@@ -528,14 +532,18 @@ pub fn seed_tally(seeds: &[Seed]) -> (u32, bool, f64) {
     (squashed, finite, if valid { area } else { f64::NAN })
 }
 
-/// The contact pieces of seed `seed` of body primitive `i` (axis `u`, the normal of the obstacle
-/// its axis meets within reach, if any), from what its migration left in it, over a list of
-/// neighbours holding every one that reaches it (see `field::seed_sample`).
+/// Whether seed `s` has contact pieces (`seed_pieces`): valid, with a `c` that is not at least 0
+/// (squashed, or NaN for the guard to find).
+fn has_pieces(s: &Seed) -> bool {
+    s.valid() && (s.c < 0.0 || s.c.is_nan())
+}
+
+/// The contact pieces of seed `seed` of body primitive `i`, one that `has_pieces` (axis `u`, the
+/// normal of the obstacle its axis meets within reach, if any), from what its migration left in
+/// it, over a list of neighbours holding every one that reaches it (see `field::seed_sample`).
+/// The callers pass only such seeds.
 #[allow(clippy::too_many_arguments)]
 fn seed_pieces(ctx: &Ctx, i: usize, seed: &Seed, u: DVec2, wall: Option<DVec2>, near: &[Near], out: &mut PrimOut, load: &mut LoadTensor) {
-    if !seed.valid() || seed.c >= 0.0 {
-        return;
-    }
     let prims = ctx.prims;
     let (x, r) = (prims.pos[i], prims.radius[i]);
     // Contact pieces of a squashed seed, for its reaction (eq. [6], evaluated in `contact`):
@@ -549,7 +557,7 @@ fn seed_pieces(ctx: &Ctx, i: usize, seed: &Seed, u: DVec2, wall: Option<DVec2>, 
     }
     if seed.contracted {
         let p = x + u * seed.t;
-        for_each_contracting(prims, near, p, &mut out.weights, |b, weights| {
+        for_each_contracting(near, p, &mut out.weights, |b, weights| {
             let gl = b.gradient.length();
             if gl <= 0.0 {
                 return;
@@ -589,7 +597,7 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
     sectors.build_contracting(prims, ctx.nbrs.of(i), i, x, ctx.axes, |k| if seeds[k].contracted && seeds[k].valid() && seeds[k].c < 0.0 { seeds[k].t } else { f64::NAN }, r);
     let mut load = LoadTensor::default();
     for (k, seed) in seeds.iter().enumerate() {
-        if !seed.valid() || seed.c >= 0.0 {
+        if !has_pieces(seed) {
             continue;
         }
         let u = ctx.axes[k];

@@ -301,10 +301,10 @@ mod tests {
     type Report = (u32, u64, u64, u64, u32, Vec<(u32, u64)>);
 
     /// What `for_each_contracting` reports at `p` over `near`.
-    fn contracting(p: &Primitives, near: &[Near], at: DVec2) -> Vec<Report> {
+    fn contracting(near: &[Near], at: DVec2) -> Vec<Report> {
         let mut out = Vec::new();
         let mut weights = Vec::new();
-        crate::field::for_each_contracting(p, near, at, &mut weights, |b, w| {
+        crate::field::for_each_contracting(near, at, &mut weights, |b, w| {
             let members = b.members.iter().zip(w).filter(|&(_, &f)| f != crate::field::OUT_OF_REACH).map(|(m, f)| (m.j, f.to_bits())).collect();
             out.push((b.object, b.field.to_bits(), b.gradient.x.to_bits(), b.gradient.y.to_bits(), b.strongest, members));
         });
@@ -326,7 +326,7 @@ mod tests {
             s.build_contracting(&p, &nbrs, 0, DVec2::ZERO, &ax, |k| if picked[k] { points[k] } else { f64::NAN }, 80.0);
             for k in (0..60).filter(|&k| picked[k]) {
                 let at = ax[k] * points[k];
-                prop_assert_eq!(contracting(&p, s.list(k, points[k]), at), contracting(&p, s.all(), at));
+                prop_assert_eq!(contracting(s.list(k, points[k]), at), contracting(s.all(), at));
             }
         }
     }

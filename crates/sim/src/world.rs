@@ -13,13 +13,13 @@
 //!    and cohesion, and integrates with symplectic Euler, sweeping each centre against the
 //!    obstacles so that none can tunnel.
 //!
-//! Volume preservation (see `volume`): the last substep of each step is a bulge update. Its
-//! first pass migrates every seed without bulges (remembering equilibrium distances and finding
-//! the sites), bulges are placed, the seeds they reach are migrated again, and in `controlled`
-//! mode one more pass corrects each object's gain when its area is off its goal (the rest area;
-//! for an object of several primitives at most its bulge-free area plus the squash its sites
-//! see) by more than `volume.tolerance`. Other substeps migrate once, with the bulges of the
-//! last update (they ride with their parents).
+//! Volume preservation (see `volume`; the update is `bulge_update`'s): the last substep of each
+//! step is a bulge update. Its first pass migrates every seed without bulges (remembering
+//! equilibrium distances and finding the sites), bulges are placed, the seeds they reach are
+//! migrated again, and in `controlled` mode one more pass corrects each object's gain when its
+//! area is off its goal (the rest area; for an object of several primitives at most its
+//! bulge-free area plus the squash its sites see) by more than `volume.tolerance`. Other
+//! substeps migrate once, with the bulges of the last update (they ride with their parents).
 //!
 //! Rest area: each body primitive carries a share of area, like its mass: a lone primitive's is
 //! its disc's area, the primitives of an object blended at load share its measured area by
@@ -65,10 +65,9 @@ use crate::boundary::Boundaries;
 use crate::closing::ClosingSpeeds;
 use crate::cohesion::{add_cohesion, CORE_STIFFNESS};
 use crate::frame::{Contact, Frame, ObjectInfo, StepMetrics, SubstepBounds};
-use crate::grid::{within_reach, Grid, Neighbours, SKIN};
+use crate::grid::{Grid, Neighbours, SKIN};
 use crate::guard::{GuardEvent, Snapshot, MAX_RETRIES};
 use crate::implicit::Couplings;
-use crate::jacobian::{GainSystem, Row};
 use crate::influence::{assign_object_ids, IdScratch, UnionFind};
 use crate::kernel::{radius_at_level, ISO, MAX_SLOPE};
 use crate::material::{BlendTable, Material};
@@ -76,10 +75,13 @@ use crate::contact::Touching;
 use crate::migrate::{contact_output, migrate_primitive, Ctx, Pass, PrimOut, Scratch};
 use crate::obstacle::Obstacles;
 use crate::scene::{ContactParams, Scene, SolverParams, VolumeMode, VolumeParams};
-use crate::volume::{bulge_position, find_sites, paper_strength, Controllers, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
+use crate::volume::{Controllers, Site};
 use crate::scene_file::{validate, SceneError};
 use crate::state::{axes, Primitive, Primitives, Seed, NONE};
 use crate::tasks;
+
+mod bulge_update;
+use bulge_update::{BulgeScratch, SiteBuffer};
 
 /// Bound on `(h omega)^2 + 2 h gamma` of a substep (3/4 of the stability limit 4 of symplectic
 /// Euler with explicit damping): the damping bound `n_damp` of `choose_substeps`.
@@ -496,6 +498,12 @@ impl World {
         &self.metrics
     }
 
+    /// The reference quadrature of each object's area (`area::reference_areas`), in the frame's
+    /// object order, on the world's threads.
+    pub fn reference_areas(&self) -> Vec<f64> {
+        self.pool.install(|| crate::area::reference_areas(&self.frame()))
+    }
+
     fn relax_in_pool(&mut self) {
         let start = Instant::now();
         let mut m = StepMetrics { step: self.step, ..Default::default() };
@@ -522,50 +530,6 @@ impl World {
         let toward = |x: f64, on: bool| if on { (x + rate).min(1.0) } else { (x - rate).max(0.0) };
         self.fade_paper = toward(self.fade_paper, self.mode == VolumeMode::Paper);
         self.fade_controlled = toward(self.fade_controlled, self.mode == VolumeMode::Controlled);
-    }
-
-    /// In `controlled` mode (faded in), a step in which nothing approaches any body faster than
-    /// `HOLD_SPEED` (its approach speed, see `closing`; automatic substeps) first migrates with
-    /// the bulges it carries, which ride with their parents. If then every object is within
-    /// `HOLD_TOLERANCES` tolerances of the goal the last bulge update set it (its rest area where that
-    /// update gave it no bulge, if it is one primitive), or over its goal with a spent gain
-    /// (bulges cannot take an area down), the step keeps those bulges and their gains and skips
-    /// the bulge update (returns true). A resting pile then migrates as without volume
-    /// preservation, its seeds keeping their rigid roots, with the bulges' terms in its
-    /// evaluations. An object of several primitives that has no goal (the update gave it no
-    /// bulge) holds the step only while none of its seeds is squashed: what it lost is not known
-    /// without the bulge-free pass, and without a squashed seed it has no site. (Session 9 tried
-    /// holding under the explicit step, deciding on the areas alone: the areas alternated and
-    /// the piles kept 3 to 10 times the kinetic energy.)
-    fn hold_bulges(&mut self, m: &mut StepMetrics) -> bool {
-        if self.fade_controlled < 1.0 || self.fade_paper > 0.0 || self.prims.len() == self.bodies {
-            return false;
-        }
-        // the approach speeds of the step (`choose_substeps`): a blob sliding along the floor,
-        // which nothing stops (there is no friction), approaches nothing, nor do two sliding
-        // past each other (until session 13 the gate read the closing speed, the relative speed
-        // `|v_i - v_j|`: `funnel-4-high`, whose blobs slide on the floor, held 1 step of 600)
-        if self.scene.substeps.is_some() || (0..self.bodies).any(|i| self.closing.approach[i] > HOLD_SPEED * self.prims.radius[i]) {
-            return false;
-        }
-        self.surface(false, self.solver.track, true, m);
-        let (n, tolerance, scratch) = (self.n_seeds, HOLD_TOLERANCES * self.volume.tolerance, &mut self.area_scratch);
-        let held = self.objects.iter().all(|o| {
-            let controller = self.controllers.get(o.id).filter(|c| c.goal > 0.0);
-            let goal = match controller {
-                Some(c) => c.goal,
-                None if o.bodies.len() == 1 => self.rest_share[o.bodies[0] as usize],
-                // no site without a squashed seed: the update would give it no bulge either
-                None => return o.bodies.iter().all(|&i| self.outs[i as usize].squashed == 0),
-            };
-            let area = object_area(scratch, &self.prims, &self.seeds, &self.outs, n, &self.axes, &o.bodies);
-            // over its goal with a gain of 0 (it falls by at most 30% a pass, so below 1e-6),
-            // the update could not bring it nearer either
-            let spent = controller.is_some_and(|c| c.gain < 1e-6) && area > goal;
-            spent || (area - goal).abs() <= tolerance * goal
-        });
-        m.bulges_held = held;
-        held
     }
 
     /// Whether bulges exist or may be placed this step.
@@ -853,221 +817,6 @@ impl World {
         });
     }
 
-    /// The bulge update after the bulge-free first pass: sites, bulges, second pass, and in
-    /// `controlled` mode the gain correction pass.
-    fn place_bulges(&mut self, track: f64, m: &mut StepMetrics) {
-        if self.fade_paper <= 0.0 && self.fade_controlled <= 0.0 {
-            return;
-        }
-        // the per-object buffers are the world's, lent out for the update and given back
-        let mut s = std::mem::take(&mut self.bulge_scratch);
-        self.bulge_update(track, m, &mut s);
-        self.bulge_scratch = s;
-    }
-
-    fn bulge_update(&mut self, track: f64, m: &mut StepMetrics, scratch: &mut BulgeScratch) {
-        let BulgeScratch { objects: per_object, last, measured, areas, system, rows } = scratch;
-        per_object.clear();
-        let t = Instant::now();
-        let n = self.n_seeds;
-        self.controllers.clear_goals();
-        self.sites.clear();
-        // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
-        let merge = self.fade_paper <= 0.0;
-        // found in tasks, appended in order (the sort below orders them by a unique key anyway)
-        let (prims, seeds, outs) = (&self.prims, &self.seeds, &self.outs);
-        let found = in_tasks(&self.pool, self.threads, self.bodies, &mut self.site_tasks, |range, (sites, scratch)| {
-            sites.clear();
-            // a primitive without a squashed seed has no site: its seeds stay unread (the
-            // bulge-free pass counted them; in a falling rain most blobs touch nothing)
-            for i in range.filter(|&i| outs[i].squashed > 0) {
-                find_sites(i as u32, &seeds[i * n..(i + 1) * n], 0.5 * prims.radius[i], merge, sites, scratch);
-            }
-        });
-        for (sites, _) in found {
-            self.sites.extend_from_slice(sites);
-        }
-        if self.sites.is_empty() {
-            m.phase_ms.volume += ms(t);
-            return;
-        }
-        let object = &self.prims.object;
-        // (object, loss, parent, seed) is unique: the unstable sort orders as a stable one would
-        self.sites.sort_unstable_by(|a, b| {
-            object[a.parent as usize].cmp(&object[b.parent as usize]).then(b.fan.total_cmp(&a.fan)).then(a.parent.cmp(&b.parent)).then(a.k.cmp(&b.k))
-        });
-        let (v, fp, fc) = (self.volume, self.fade_paper, self.fade_controlled);
-        // each object with sites: its index in `objects` (sorted by id, see `rebuild_objects`), and
-        // in `controlled` mode its bulge-free area, measured in parallel
-        measured.clear();
-        let mut k = 0;
-        while k < self.sites.len() {
-            let obj = self.prims.object[self.sites[k].parent as usize];
-            measured.push(self.objects.binary_search_by_key(&obj, |o| o.id).ok());
-            while k < self.sites.len() && self.prims.object[self.sites[k].parent as usize] == obj {
-                k += 1;
-            }
-        }
-        if fc > 0.0 {
-            self.object_areas(measured, areas);
-        } else {
-            areas.clear();
-            areas.resize(measured.len(), 0.0);
-        }
-        let mut objects_with_sites = measured.iter().copied().zip(areas.iter().copied());
-        // per object: bound the count, place
-        let mut k = 0;
-        self.bulge_slots.clear();
-        self.bulge_slots.resize(self.bodies, 0);
-        while k < self.sites.len() {
-            let obj = self.prims.object[self.sites[k].parent as usize];
-            let mut e = k;
-            while e < self.sites.len() && self.prims.object[self.sites[e].parent as usize] == obj {
-                e += 1;
-            }
-            let keep = (e - k).min(v.max_bulges_per_object as usize);
-            let (index, area0) = objects_with_sites.next().expect("one entry an object with sites");
-            let bodies: &[u32] = index.map_or(&[], |x| &self.objects[x].bodies);
-            let rest: f64 = bodies.iter().map(|&i| self.rest_share[i as usize]).sum();
-            let loss: f64 = self.sites[k..k + keep].iter().map(|s| s.fan).sum();
-            // the area the bulges restore: the rest area, or for an object of several primitives
-            // at most the squash they can see (bulge-free area plus the sites' fan loss). An
-            // object fused in flight lost area to blending, not to a squash, and no site
-            // restores that: chasing it drove gains to MAX_GAIN and strengths toward
-            // MAX_STRENGTH in the rain's piles
-            let goal = if bodies.len() > 1 { rest.min(area0 + loss) } else { rest };
-            let target = area0 + fc * (goal - area0);
-            if fc > 0.0 {
-                self.controllers.get_or_insert(obj).goal = target;
-            }
-            // In `controlled` mode an object at or over its goal without bulges gets none (they
-            // only add area), and its gain is spent (0, what the corrections would take it to at
-            // 30% a pass); so does one with a spent gain within tolerance below it (its bulges
-            // would have no strength). Until session 13 it took bulges at its gain and the
-            // corrections stepped that gain down in every pass, re-migrating its seeds and its
-            // neighbours' for no gain in area. (Skipping every object within tolerance below
-            // its goal left them at its edge, and no resting pile held its bulges.)
-            let gain = self.controllers.get_or_insert(obj).gain;
-            if fp <= 0.0 && fc > 0.0 && (area0 >= target || (gain == 0.0 && area0 >= target - v.tolerance * goal)) {
-                self.controllers.get_or_insert(obj).gain = 0.0;
-                k = e;
-                continue;
-            }
-            let first = self.prims.len();
-            for s_index in k..k + keep {
-                let site = self.sites[s_index];
-                let p = site.parent as usize;
-                let reach = v.reach * self.prims.radius[p];
-                let sp = paper_strength(&site, v.alpha, v.beta, v.placement, reach);
-                let strength = (fp * sp + if fc > 0.0 { gain * site.fan / self.rest_share[p] } else { 0.0 }).min(MAX_STRENGTH);
-                let slot = self.bulge_slots[p];
-                self.prims.push(Primitive {
-                    id: BULGE_ID_BASE + 8 * self.prims.id[p] + slot,
-                    pos: bulge_position(self.prims.pos[p], self.axes[site.k as usize], &site, v.placement),
-                    vel: self.prims.vel[p],
-                    mass: 0.0,
-                    radius: reach,
-                    strength,
-                    material: self.prims.material[p],
-                    object: obj,
-                    bulge_of: site.parent,
-                });
-                self.bulge_slots[p] += 1;
-                self.bulge_sites.push((site, sp));
-            }
-            per_object.push(ObjectBulges { object: obj, index, first, end: self.prims.len(), loss, area0, goal });
-            k = e;
-        }
-        m.phase_ms.volume += ms(t);
-        // second pass: the seeds the bulges reach
-        self.neighbours(m);
-        self.bulge_changed.clear();
-        self.bulge_changed.resize(self.prims.len() - self.bodies, true);
-        self.mark_affected();
-        self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
-        if fc <= 0.0 {
-            return;
-        }
-        // correction passes: a coupled Newton step on the gains (`jacobian`) from the areas
-        // measured after the last pass and the gain terms its seeds left. An object whose
-        // residual, less its neighbours' steps, is within tolerance keeps its gain, and a pass
-        // re-migrates only the seeds that a bulge whose strength changed reaches (session 4
-        // re-ran every seed near any bulge, and re-set gains that had not changed: three passes
-        // a step in `funnel-36-high` where one is needed). The last pass's gains stand, and the
-        // areas measured after it teach the sensitivities that an object without a diagonal
-        // steps on (`Controller::next_gain`): until session 16 one more pass went back to each
-        // object's best measured gain, unmeasured, and in a pile that gain had been measured
-        // against the neighbours' earlier bulges (`rain-1000`'s landing, 10 steps: 461
-        // object-steps over 1% off after the update, against 248 keeping the last pass's gains)
-        last.clear();
-        last.resize(per_object.len(), None);
-        for pass in 0..=MAX_CORRECTIONS {
-            let t = Instant::now();
-            // every corrected object's area, in parallel
-            measured.clear();
-            measured.extend(per_object.iter().map(|ob| ob.index.filter(|_| ob.loss > 0.0)));
-            self.object_areas(measured, areas);
-            system.clear();
-            rows.clear();
-            for (idx, ob) in per_object.iter().enumerate() {
-                let Some(index) = ob.index.filter(|_| ob.loss > 0.0) else { continue };
-                let target = ob.area0 + fc * (ob.goal - ob.area0);
-                let c = self.controllers.get_mut(ob.object).expect("inserted above");
-                c.observe(&mut last[idx], areas[idx], ob.loss);
-                if pass == MAX_CORRECTIONS {
-                    continue;
-                }
-                let (residual, tolerance, gain) = (target - areas[idx], v.tolerance * ob.goal, c.gain);
-                // the step of an object whose own bulges reach no root they can move
-                let step = if residual.abs() <= tolerance { 0.0 } else { c.next_gain(areas[idx], target, ob.loss) - gain };
-                let (outs, controllers) = (&self.outs, &self.controllers);
-                let shares = self.objects[index].bodies.iter().map(|&i| &outs[i as usize].share);
-                system.add_row(Row { object: ob.object, diagonal: 0.0, residual, tolerance, gain, step }, shares, |o| controllers.get(o).map_or(0.0, |c| c.gain));
-                rows.push(idx);
-            }
-            if pass == MAX_CORRECTIONS {
-                m.phase_ms.volume += ms(t);
-                break;
-            }
-            system.solve();
-            let mut changed = false;
-            self.bulge_changed.clear();
-            self.bulge_changed.resize(self.prims.len() - self.bodies, false);
-            for (row, &idx) in system.rows().iter().zip(rows.iter()) {
-                if row.step == 0.0 {
-                    continue;
-                }
-                let ObjectBulges { object, first, end, .. } = per_object[idx];
-                let g1 = row.gain + row.step;
-                self.controllers.get_mut(object).expect("inserted above").gain = g1;
-                self.set_gain(first, end, fp, g1);
-                self.bulge_changed[first - self.bodies..end - self.bodies].fill(true);
-                changed = true;
-            }
-            m.phase_ms.volume += ms(t);
-            if !changed {
-                break;
-            }
-            self.mark_affected();
-            self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
-        }
-    }
-
-    /// The seed estimate of each object `objects[q]` indexes (`Boundaries::object_area`; 0 for
-    /// `None`) into `out`, measured in tasks (`in_tasks`). Each area is one object's sum: the
-    /// same bits on any thread count.
-    fn object_areas(&mut self, objects: &[Option<usize>], out: &mut Vec<f64>) {
-        let (prims, seeds, outs, axes, n, all) = (&self.prims, &self.seeds, &self.outs, &self.axes, self.n_seeds, &self.objects);
-        let measured = in_tasks(&self.pool, self.threads, objects.len(), &mut self.area_tasks, |range, (b, areas)| {
-            areas.clear();
-            areas.extend(objects[range].iter().map(|x| x.map_or(0.0, |x| object_area(b, prims, seeds, outs, n, axes, &all[x].bodies))));
-        });
-        out.clear();
-        for (_, areas) in measured {
-            out.extend_from_slice(areas);
-        }
-    }
-
     /// Every object's boundary loops, in the order of `objects`: built in tasks (`in_tasks`) and
     /// appended in order (the loops, points and areas of one object after another, whatever the
     /// thread count), into the last outline's buffers.
@@ -1099,27 +848,6 @@ impl World {
         });
         for (o, &area) in self.objects.iter_mut().zip(measured.iter().flat_map(|(_, areas)| areas)) {
             o.area = area;
-        }
-    }
-
-    /// Sets the strengths of bulges `first..end` (one object's) for controller gain `gain`.
-    fn set_gain(&mut self, first: usize, end: usize, fade_paper: f64, gain: f64) {
-        for b in first..end {
-            let (site, sp) = self.bulge_sites[b - self.bodies];
-            self.prims.strength[b] = (fade_paper * sp + gain * site.fan / self.rest_share[site.parent as usize]).min(MAX_STRENGTH);
-        }
-    }
-
-    /// Marks the body primitives whose neighbour lists hold a bulge flagged in `bulge_changed`
-    /// (every bulge for the second pass, those whose strength changed for a correction pass).
-    fn mark_affected(&mut self) {
-        let (bodies, changed) = (self.bodies, &self.bulge_changed);
-        for i in 0..bodies {
-            let (x, r) = (self.prims.pos[i], self.prims.radius[i]);
-            self.affected[i] = self.nbrs.of(i).iter().any(|&j| {
-                let j = j as usize;
-                j >= bodies && changed[j - bodies] && within_reach(x, r, self.prims.pos[j], self.prims.radius[j])
-            });
         }
     }
 
@@ -1398,35 +1126,6 @@ impl World {
     }
 }
 
-/// One object's share of a bulge update: its index in `objects` (its body primitives), its
-/// bulges `first..end`, its total fan loss, its bulge-free area and its rest area.
-#[derive(Clone, Copy, Debug)]
-struct ObjectBulges {
-    object: u32,
-    index: Option<usize>,
-    first: usize,
-    end: usize,
-    loss: f64,
-    area0: f64,
-    /// The area the controller steers the object's area toward (its rest area, or less; see
-    /// `bulge_update`).
-    goal: f64,
-}
-
-/// The bulge update's per-object buffers, kept between steps.
-#[derive(Debug, Default)]
-pub(crate) struct BulgeScratch {
-    objects: Vec<ObjectBulges>,
-    /// `(gain, area)` last measured, per object (see `Controller::correct`).
-    last: Vec<Option<(f64, f64)>>,
-    /// The objects (`World::objects` indices) whose areas a pass measures, and their areas.
-    measured: Vec<Option<usize>>,
-    areas: Vec<f64>,
-    /// The correction passes' linearised system, and each row's index in `objects`.
-    system: GainSystem,
-    rows: Vec<usize>,
-}
-
 /// The items (primitives or objects) a task of `in_tasks` takes (the bulge update's sites and
 /// areas, the contact pieces' couplings, the frame's boundaries): about
 /// eight tasks a thread, of at least `MIN_PER_TASK` and at most 64 items; all of them (one task,
@@ -1469,9 +1168,6 @@ fn object_area(scratch: &mut Boundaries, prims: &Primitives, seeds: &[Seed], out
     }
 }
 
-/// One task's sites and `find_sites`' scratch.
-type SiteBuffer = (Vec<Site>, Vec<(f64, f64, usize, usize)>);
-
 /// The fewest items a task of `task_size` takes: an object's area takes about a microsecond, and
 /// `funnel-36-high`'s 36 objects in 3 tasks took no less time on 2 threads than on one (the
 /// update's area work over 240 steps: 12.1 ms against 11.3).
@@ -1482,5 +1178,4 @@ fn ms(t: Instant) -> f64 {
 }
 
 #[cfg(test)]
-#[path = "jacobian_check.rs"]
 mod jacobian_check;

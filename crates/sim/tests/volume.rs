@@ -175,6 +175,19 @@ fn the_three_area_measures_agree_with_each_other_and_with_a_lone_circle() {
     assert!((reference / cut_disc_area(40.0, 25.0) - 1.0).abs() < 1e-4, "{reference}");
 }
 
+#[test]
+fn the_reference_areas_of_a_frame_are_each_objects_own_quadrature() {
+    let blobs = vec![blob(200.0, 350.0, 0.0, 0.0, "w"), blob(260.0, 350.0, 0.0, 0.0, "w"), blob(500.0, 350.0, 0.0, 0.0, "w")];
+    let w = world(&free_scene(vec![material("w", Blend::Always)], blobs));
+    let f = w.frame();
+    assert_eq!(f.objects.len(), 2, "a blended pair and a lone blob");
+    let each: Vec<u64> = f.objects.iter().map(|o| reference_area(&f, o.id).to_bits()).collect();
+    let all: Vec<u64> = w.reference_areas().iter().map(|a| a.to_bits()).collect();
+    assert_eq!(all, each);
+    let (lone, pair) = (f64::from_bits(each[0].min(each[1])), f64::from_bits(each[0].max(each[1])));
+    assert!((lone / DISC - 1.0).abs() < 1e-4 && pair > 1.6 * DISC && pair < 2.2 * DISC, "the lone disc {lone} and the pair {pair}");
+}
+
 /// Three water blobs that fuse in flight lose area to blending, which no squash shows: on the
 /// floor the controller restores the squash its sites see and no more, so its bulges stay weak
 /// instead of growing while they chase the blending loss (in the rain's piles that chase drove

@@ -2,6 +2,7 @@
 //! migrating the pile again with one object's gain changed (a child of `world`, whose state it
 //! reads).
 
+use super::bulge_update::ObjectBulges;
 use super::*;
 
 /// Object `ob`'s area as the update measures it.

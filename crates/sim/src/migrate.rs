@@ -69,6 +69,11 @@ pub struct PrimOut {
     pub gains: Vec<GainTerms>,
     /// Its share of its object's row in the correction passes' Jacobian, from `gains`.
     pub share: RowShare,
+    /// Per seed, `t - t0` as the step's bulge-free pass found it, before it wrote them: how far
+    /// the bulges had moved the seed off its last bulge-free root, where the pass with the new
+    /// bulges starts it (`Pass::start`); empty where the primitive was lone in that pass (no
+    /// bulge reached its seeds). Written and read within one bulge update.
+    pub shift: Vec<f64>,
     /// Its obstacle rays, kept while its centre stays where they were cast from.
     rays: Rays,
     /// The changed bulges that may reach a seed (centre, `R^2`), and whether one reaches each
@@ -117,11 +122,30 @@ pub struct Ctx<'a> {
 }
 
 /// Which pass a migration is: the bulge-free first pass starts from and writes `t0` (and
-/// remembers `t_eq` where the seed is not squashed); a pass with bulges starts from `t`.
+/// remembers `t_eq` where the seed is not squashed, and each seed's `PrimOut::shift`); a pass
+/// with bulges starts from `t`, except the pass with the bulges a bulge update just placed,
+/// which starts from `t0 + shift` (see `Pass::start`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pass {
     BulgeFree,
     WithBulges,
+    NewBulges,
+}
+
+impl Pass {
+    /// Where seed `s` starts its migration in this pass, within `[0, t_hi]` (`shift`: its
+    /// `PrimOut::shift`). The bulges of a resting object are placed nearly where the last
+    /// update placed them, so a seed's root with the new bulges lies about as far off its new
+    /// bulge-free root `t0` as its root with the last bulges lay off the last `t0`. Started
+    /// from `t0`, as until session 27, a seed that the bulges move by more than the tracking
+    /// step took a second or third evaluation.
+    fn start(self, s: &Seed, shift: f64, t_hi: f64) -> f64 {
+        match self {
+            Pass::BulgeFree => s.t0,
+            Pass::WithBulges => s.t,
+            Pass::NewBulges => (s.t0 + shift).clamp(0.0, t_hi),
+        }
+    }
 }
 
 /// Whether primitive `i` is alone: no other primitive of its object is near, and no other
@@ -193,7 +217,7 @@ fn rigid0(pass: Pass, new: u8, old: u8) -> u8 {
     match pass {
         Pass::BulgeFree if new & flags::RIGID != 0 => flags::RIGID0,
         Pass::BulgeFree => 0,
-        Pass::WithBulges => old & flags::RIGID0,
+        Pass::WithBulges | Pass::NewBulges => old & flags::RIGID0,
     }
 }
 
@@ -202,6 +226,7 @@ fn rigid0(pass: Pass, new: u8, old: u8) -> u8 {
 fn mark_reached(ctx: &Ctx, i: usize, seeds: &[Seed], pass: Pass, out: &mut PrimOut) -> bool {
     let prims = ctx.prims;
     let x = prims.pos[i];
+    // where it is now: a seed that no changed bulge reaches there stays a root
     let start = |s: &Seed| if pass == Pass::BulgeFree { s.t0 } else { s.t };
     // a bulge whose disc misses the one through the farthest start reaches no seed
     let reach = seeds.iter().map(start).fold(0.0, f64::max);
@@ -277,11 +302,19 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         // its gain terms are none: its share stays empty)
         out.lone = true;
         out.pieces_due = false;
+        if pass == Pass::BulgeFree {
+            // its seeds are at `t0`, with no bulge (none of its own: it has no squashed seed)
+            out.shift.clear();
+        }
         return;
     }
     if out.saved_in != ctx.snapshot {
         out.saved.copy_from_slice(seeds);
         out.saved_in = ctx.snapshot;
+    }
+    if pass == Pass::BulgeFree {
+        out.shift.clear();
+        out.shift.extend(seeds.iter().map(|s| s.t - s.t0));
     }
     // in a pass of the bulge update, a seed migrates only where a changed bulge reaches it
     // (`Ctx::changed`): `out.moving` marks those seeds (a primitive alone places all of its own)
@@ -290,8 +323,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     if !alone && any_reached {
         // a seed that keeps its place needs no list (NaN: no window), nor does a sector of such
         let moving = &out.moving;
-        let skip = |k: usize| selective && !moving[k];
-        sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else if pass == Pass::BulgeFree { seeds[k].t0 } else { seeds[k].t }, r);
+        let (skip, shift) = (|k: usize| selective && !moving[k], |k: usize| out.shift.get(k).copied().unwrap_or(0.0));
+        sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else { pass.start(&seeds[k], shift(k), r) }, r);
     }
     let sectors = &*sectors;
     if !alone {
@@ -303,7 +336,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let u = ctx.axes[k];
             let hit = if check_obstacles { out.rays.hit(k, r) } else { None };
             let t_hi = hit.map_or(r, |h| h.t);
-            let start = if pass == Pass::BulgeFree { seed.t0 } else { seed.t };
+            let start = pass.start(seed, out.shift.get(k).copied().unwrap_or(0.0), t_hi);
             // A root of the primitive's own field and bulges alone, which ride with its centre,
             // is where it was while nothing else reaches it: the seed keeps it (valid,
             // unsquashed, no edge, no reaction) for the cost of the other objects' terms, where
@@ -336,7 +369,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
                 // the root of its own field alone, and so of its own terms (it has no bulges)
                 *seed = match pass {
                     Pass::BulgeFree => lone,
-                    Pass::WithBulges => Seed { t0: seed.t0, t_eq: seed.t_eq, flags: (lone.flags & !flags::RIGID0) | (seed.flags & flags::RIGID0), ..lone },
+                    Pass::WithBulges | Pass::NewBulges => Seed { t0: seed.t0, t_eq: seed.t_eq, flags: (lone.flags & !flags::RIGID0) | (seed.flags & flags::RIGID0), ..lone },
                 };
                 continue;
             };
@@ -344,7 +377,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let c = (ISO - crate::kernel::wyvill(t * t / (r * r))).min(0.0);
             let (t0, t_eq) = match pass {
                 Pass::BulgeFree => (t, if c < 0.0 { seed.t_eq } else { t }),
-                Pass::WithBulges => (seed.t0, seed.t_eq),
+                Pass::WithBulges | Pass::NewBulges => (seed.t0, seed.t_eq),
             };
             let squashed = if c < 0.0 { flags::SQUASHED } else { 0 };
             *seed = Seed { t, t0, t_eq, c, flags: flags::VALID | flags::CLAMPED | squashed, evals: 0, dominated_by: NONE, c_obstacle: c, contracted: false };
@@ -418,7 +451,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         f |= rigid0(pass, f, seed.flags);
         let (t0, t_eq) = match pass {
             Pass::BulgeFree => (m.t, if c < 0.0 { seed.t_eq } else { m.t }),
-            Pass::WithBulges => (seed.t0, seed.t_eq),
+            Pass::WithBulges | Pass::NewBulges => (seed.t0, seed.t_eq),
         };
         *seed = Seed {
             t: m.t,

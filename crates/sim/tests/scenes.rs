@@ -140,10 +140,14 @@ fn keeping_rigid_roots_moves_no_seed() {
                 worst = worst.max((sa.t - sb.t).abs() / fa.primitives.radius[i]);
             }
         }
-        // the pile's seeds that face a wall within R and kept their root in the last substep
+        // the pile's seeds that face a wall within R and kept their root in the last substep, as
+        // seen from where that substep found them (the step's integration then moved each
+        // primitive by its velocity times the substep: a seed found short of the wall can lie
+        // past it as seen from the primitive's new place)
         let (mut facing, mut near) = (0, Vec::new());
+        let h = s.dt / fa.metrics.substeps as f64;
         for i in 0..fa.bodies {
-            let (x, r) = (fa.primitives.pos[i], fa.primitives.radius[i]);
+            let (x, r) = (fa.primitives.pos[i] - fa.primitives.vel[i] * h, fa.primitives.radius[i]);
             let walls = fa.obstacles.near(x, r, &mut near);
             for (k, seed) in fa.seeds_of(i).iter().enumerate() {
                 let Some(hit) = fa.obstacles.ray(x, fa.axes[k], r, walls, &near) else { continue };
@@ -229,7 +233,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0xccb0fe2b6277e8d4;
+const RAIN_250_PINNED: u64 = 0xcc5d8fe44ef5a04f;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -307,9 +311,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x855b293f1478333a),
-    ("funnel-36-high", VolumeMode::Paper, 0xf77b2e8f474d9493),
-    ("clay", VolumeMode::Controlled, 0xcd687e5289f9912d),
+    ("funnel-36-high", VolumeMode::Controlled, 0x84bd4cf569e0bed0),
+    ("funnel-36-high", VolumeMode::Paper, 0xcba5c809f62bc9ef),
+    ("clay", VolumeMode::Controlled, 0xf3621b072d61c0c4),
 ];
 
 const PINNED: &[(&str, u64)] = &[

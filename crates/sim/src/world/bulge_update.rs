@@ -186,12 +186,13 @@ impl World {
             k = e;
         }
         m.phase_ms.volume += ms(t);
-        // second pass: the seeds the bulges reach
+        // second pass: the seeds the bulges reach, each from where the last bulges had moved it
+        // off its bulge-free root (`Pass::start`)
         self.neighbours(m);
         self.bulge_changed.clear();
         self.bulge_changed.resize(self.prims.len() - self.bodies, true);
         self.mark_affected();
-        self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
+        self.migrate(Pass::NewBulges, Subset::ReachedByChangedBulges, track, false, false, m);
         if fc <= 0.0 {
             return;
         }

@@ -84,6 +84,13 @@ pub struct PrimOut {
     weights: Vec<f64>,
 }
 
+impl PrimOut {
+    /// Seed `k`'s `shift`: 0 where the bulge-free pass made none (the primitive was lone there).
+    fn shift_of(&self, k: usize) -> f64 {
+        self.shift.get(k).copied().unwrap_or(0.0)
+    }
+}
+
 /// Everything the job reads.
 pub struct Ctx<'a> {
     pub prims: &'a Primitives,
@@ -322,9 +329,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     let any_reached = !selective || mark_reached(ctx, i, seeds, pass, out);
     if !alone && any_reached {
         // a seed that keeps its place needs no list (NaN: no window), nor does a sector of such
-        let moving = &out.moving;
-        let (skip, shift) = (|k: usize| selective && !moving[k], |k: usize| out.shift.get(k).copied().unwrap_or(0.0));
-        sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else { pass.start(&seeds[k], shift(k), r) }, r);
+        let skip = |k: usize| selective && !out.moving[k];
+        sectors.build(prims, nbrs, i, x, ctx.axes, |k| if skip(k) { f64::NAN } else { pass.start(&seeds[k], out.shift_of(k), r) }, r);
     }
     let sectors = &*sectors;
     if !alone {
@@ -336,7 +342,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let u = ctx.axes[k];
             let hit = if check_obstacles { out.rays.hit(k, r) } else { None };
             let t_hi = hit.map_or(r, |h| h.t);
-            let start = pass.start(seed, out.shift.get(k).copied().unwrap_or(0.0), t_hi);
+            let start = pass.start(seed, out.shift_of(k), t_hi);
             // A root of the primitive's own field and bulges alone, which ride with its centre,
             // is where it was while nothing else reaches it: the seed keeps it (valid,
             // unsquashed, no edge, no reaction) for the cost of the other objects' terms, where

@@ -12,15 +12,28 @@
 //! is symmetric positive definite, so preconditioned conjugate gradients (block Jacobi) solve
 //! it, and every coupling's terms on `i` and on its group sum to zero: momentum is kept to the
 //! solve's residual. A stiff or strongly damped contact is then stable at any substep, and the
-//! step needs only the substeps its CFL bound asks for. The sums run in a fixed order on one
-//! thread: the same bits for any thread count.
+//! step needs only the substeps its CFL bound asks for. Each body's right-hand side and row
+//! of `A` are summed over its couplings in their order, rows in parallel (`ROWS_PER_TASK`), and
+//! the iterations' dot products in a fixed order on one thread: the same bits for any thread
+//! count.
 
 use glam::DVec2;
+use rayon::prelude::*;
 
 /// Relative residual `|r| / |b|` (preconditioned norm) at which the solve stops.
 pub const SOLVE_TOLERANCE: f64 = 1e-6;
 /// Most conjugate-gradient iterations of one solve.
 pub const MAX_ITERATIONS: u32 = 200;
+
+/// Bodies per task of the rows' assembly (a landing `rain-1000` assembles 8,000 couplings a
+/// substep, about 0.45 ms on one thread; the iterations cost 13 microseconds each and stay on
+/// one).
+const ROWS_PER_TASK: usize = 128;
+
+const NO_SLOT: u32 = u32::MAX;
+
+/// Couplings per task of their terms (`g . v`, the coefficients).
+const COUPLINGS_PER_TASK: usize = 1024;
 
 /// The stiff couplings of one substep, and the solver's scratch (buffers reused).
 #[derive(Clone, Debug, Default)]
@@ -34,6 +47,15 @@ pub struct Couplings {
     /// `(j, s_j)`, body indices.
     members: Vec<(u32, f64)>,
     coeff: Vec<f64>,
+    /// Per coupling, `-h^2 kappa (g . v)`: its term of the right-hand side along `g`.
+    load: Vec<f64>,
+    /// Per body, the couplings it is a node of, in their order: `incident[start[a]..end[a]]`.
+    incident: Vec<u32>,
+    start: Vec<u32>,
+    end: Vec<u32>,
+    /// Per task of `ROWS_PER_TASK` rows, each body's place in the row at hand (`NO_SLOT` where
+    /// it has none; every row puts back what it set).
+    slots: Vec<Vec<u32>>,
     /// The 2x2 diagonal blocks of `A` (xx, xy, yy), also the block-Jacobi preconditioner.
     diagonal: Vec<[f64; 3]>,
     /// The off-diagonal blocks of `A`, row by row: `(column, block)` in the order the
@@ -106,6 +128,7 @@ impl Couplings {
     }
 
     /// `y += c g` for coupling `l`.
+    #[cfg(test)]
     fn spread(&self, l: usize, c: f64, y: &mut [DVec2]) {
         let f = self.normal[l] * c;
         y[self.body[l] as usize] += f;
@@ -115,57 +138,125 @@ impl Couplings {
         }
     }
 
-    /// `y = A x`, from the assembled blocks.
+    /// `y = A x`, from the assembled blocks (rows in parallel).
     fn apply(&self, x: &[DVec2], y: &mut [DVec2]) {
-        for (a, y) in y.iter_mut().enumerate() {
+        y.par_iter_mut().enumerate().with_min_len(ROWS_PER_TASK).for_each(|(a, y)| {
             let mut sum = times(&self.diagonal[a], x[a]);
             for (b, block) in &self.rows[a] {
                 sum += times(block, x[*b as usize]);
             }
             *y = sum;
-        }
+        });
     }
 
-    /// Assembles `A`'s blocks: the masses, and each coupling's `c g g^T` over the pairs of its
-    /// nodes (`i` with weight 1, its members with `-s_j`).
-    fn assemble(&mut self, mass: &[f64]) {
-        self.diagonal.clear();
-        self.diagonal.extend(mass.iter().map(|&m| [m, 0.0, m]));
-        if self.rows.len() < mass.len() {
-            self.rows.resize_with(mass.len(), Vec::new);
-        }
-        for row in &mut self.rows[..mass.len()] {
-            row.clear();
-        }
+    /// Lists each body's couplings in their order (`incident`; one entry a coupling, however
+    /// many of its nodes the body is).
+    fn index_incidence(&mut self, n: usize) {
+        self.start.clear();
+        self.start.resize(n + 1, 0);
         for l in 0..self.len() {
-            let (nrm, c) = (self.normal[l], self.coeff[l]);
-            let (start, end) = (self.range[l].0 as usize, self.range[l].1 as usize);
-            let node = |k: usize| if k == 0 { (self.body[l], 1.0) } else { let (j, s) = self.members[start + k - 1]; (j, -s) };
-            let nodes = end - start + 1;
-            for ka in 0..nodes {
-                let (a, wa) = node(ka);
-                for kb in 0..nodes {
-                    let (b, wb) = node(kb);
-                    let w = wa * wb * c;
-                    let block = [w * nrm.x * nrm.x, w * nrm.x * nrm.y, w * nrm.y * nrm.y];
-                    let target = if a == b {
-                        &mut self.diagonal[a as usize]
-                    } else {
-                        let row = &mut self.rows[a as usize];
-                        match row.iter().position(|(col, _)| *col == b) {
-                            Some(at) => &mut row[at].1,
-                            None => {
-                                row.push((b, [0.0; 3]));
-                                &mut row.last_mut().expect("just pushed").1
-                            }
-                        }
-                    };
-                    for (t, v) in target.iter_mut().zip(block) {
-                        *t += v;
-                    }
+            self.start[self.body[l] as usize + 1] += 1;
+        }
+        for &(j, _) in &self.members {
+            self.start[j as usize + 1] += 1;
+        }
+        for a in 0..n {
+            self.start[a + 1] += self.start[a];
+        }
+        self.end.clear();
+        self.end.extend_from_slice(&self.start[..n]);
+        self.incident.clear();
+        self.incident.resize(self.start[n] as usize, 0);
+        for l in 0..self.len() {
+            let (lo, hi) = (self.range[l].0 as usize, self.range[l].1 as usize);
+            let body = self.body[l];
+            for a in std::iter::once(body).chain(self.members[lo..hi].iter().map(|&(j, _)| j)) {
+                let (first, end) = (self.start[a as usize], &mut self.end[a as usize]);
+                if *end == first || self.incident[*end as usize - 1] != l as u32 {
+                    self.incident[*end as usize] = l as u32;
+                    *end += 1;
                 }
             }
         }
+    }
+
+    /// Assembles each body's right-hand side `h (F + M a_g)` plus its share of every coupling's
+    /// `load g`, and `A`'s row of blocks: the masses, and each coupling's `c g g^T` over the pairs
+    /// of its nodes (`i` with weight 1, its members with `-s_j`). Row by row in parallel: a row's
+    /// sums take its couplings in their order, as one pass over the couplings would.
+    fn assemble(&mut self, mass: &[f64], base: impl Fn(usize) -> DVec2 + Sync, r: &mut Vec<DVec2>) {
+        let n = mass.len();
+        self.index_incidence(n);
+        self.diagonal.clear();
+        self.diagonal.extend(mass.iter().map(|&m| [m, 0.0, m]));
+        if self.rows.len() < n {
+            self.rows.resize_with(n, Vec::new);
+        }
+        r.clear();
+        r.resize(n, DVec2::ZERO);
+        let tasks = n.div_ceil(ROWS_PER_TASK);
+        if self.slots.len() < tasks {
+            self.slots.resize_with(tasks, Vec::new);
+        }
+        for slot in &mut self.slots[..tasks] {
+            if slot.len() != n {
+                slot.clear();
+                slot.resize(n, NO_SLOT);
+            }
+        }
+        let (mut diagonal, mut rows, mut slots) = (std::mem::take(&mut self.diagonal), std::mem::take(&mut self.rows), std::mem::take(&mut self.slots));
+        let this = &*self;
+        let row_of = |a: usize, diagonal: &mut [f64; 3], row: &mut Vec<(u32, [f64; 3])>, r: &mut DVec2, slot: &mut [u32]| {
+            *r = base(a);
+            row.clear();
+            for &l in &this.incident[this.start[a] as usize..this.end[a] as usize] {
+                let l = l as usize;
+                let (nrm, c) = (this.normal[l], this.coeff[l]);
+                let f = nrm * this.load[l];
+                let (body, members) = (this.body[l], &this.members[this.range[l].0 as usize..this.range[l].1 as usize]);
+                // node a's (weight `wa`) pairs with each node b of the coupling
+                let mut pairs = |wa: f64| {
+                    for (b, wb) in std::iter::once((body, 1.0)).chain(members.iter().map(|&(j, s)| (j, -s))) {
+                        let w = wa * wb * c;
+                        let block = [w * nrm.x * nrm.x, w * nrm.x * nrm.y, w * nrm.y * nrm.y];
+                        let target = if b as usize == a {
+                            &mut *diagonal
+                        } else {
+                            let at = &mut slot[b as usize];
+                            if *at == NO_SLOT {
+                                *at = row.len() as u32;
+                                row.push((b, [0.0; 3]));
+                            }
+                            &mut row[*at as usize].1
+                        };
+                        for (t, v) in target.iter_mut().zip(block) {
+                            *t += v;
+                        }
+                    }
+                };
+                // as one pass would: `y[i] += f` for the body, `y[j] -= f s_j` for a member
+                if body as usize == a {
+                    *r += f;
+                    pairs(1.0);
+                }
+                for &(j, s) in members {
+                    if j as usize == a {
+                        *r -= f * s;
+                        pairs(-s);
+                    }
+                }
+            }
+            for &(b, _) in row.iter() {
+                slot[b as usize] = NO_SLOT;
+            }
+        };
+        let chunks = diagonal.par_chunks_mut(ROWS_PER_TASK).zip(rows[..n].par_chunks_mut(ROWS_PER_TASK)).zip(r.par_chunks_mut(ROWS_PER_TASK));
+        chunks.zip(slots[..tasks].par_iter_mut()).enumerate().for_each(|(task, (((d, rw), r), slot))| {
+            for (k, ((d, row), r)) in d.iter_mut().zip(rw.iter_mut()).zip(r.iter_mut()).enumerate() {
+                row_of(task * ROWS_PER_TASK + k, d, row, r, slot);
+            }
+        });
+        (self.diagonal, self.rows, self.slots) = (diagonal, rows, slots);
     }
 
     /// Solves the step's system for the velocity change `dv` of bodies of mass `mass` and
@@ -174,15 +265,12 @@ impl Couplings {
     pub fn solve(&mut self, mass: &[f64], vel: &[DVec2], force: &[DVec2], gravity: DVec2, h: f64, dv: &mut Vec<DVec2>) -> u32 {
         let n = mass.len();
         let mut r = std::mem::take(&mut self.r);
-        r.clear();
-        r.extend(force.iter().zip(mass).map(|(&f, &m)| (f + gravity * m) * h));
-        self.coeff.clear();
-        for l in 0..self.len() {
-            self.coeff.push(h * h * self.kappa[l] + h * self.delta[l]);
-            let c = -h * h * self.kappa[l] * self.project(l, vel);
-            self.spread(l, c, &mut r);
-        }
-        self.assemble(mass);
+        let (mut coeff, mut load) = (std::mem::take(&mut self.coeff), std::mem::take(&mut self.load));
+        let this = &*self;
+        let terms = (0..this.len()).into_par_iter().with_min_len(COUPLINGS_PER_TASK);
+        terms.map(|l| (h * h * this.kappa[l] + h * this.delta[l], -h * h * this.kappa[l] * this.project(l, vel))).unzip_into_vecs(&mut coeff, &mut load);
+        (self.coeff, self.load) = (coeff, load);
+        self.assemble(mass, |a| (force[a] + gravity * mass[a]) * h, &mut r);
         // block-Jacobi preconditioner: the inverse of A's 2x2 diagonal blocks
         let precondition = |b: &[f64; 3], v: DVec2| {
             let det = b[0] * b[2] - b[1] * b[1];
@@ -277,6 +365,56 @@ mod tests {
         assert!(its > 0);
         assert_eq!(bits(&a), bits(&b));
         assert_eq!(joined.range, one.range);
+    }
+
+    #[test]
+    fn rows_in_tasks_solve_to_the_same_bits_and_the_couplings_system() {
+        // 700 bodies (six tasks of rows), 3,000 couplings of 0 to 3 members, some repeated
+        let n = 700;
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mass: Vec<f64> = (0..n).map(|_| 0.5 + 2.0 * next()).collect();
+        let vel: Vec<DVec2> = (0..n).map(|_| DVec2::new(next() - 0.5, next() - 0.5) * 4.0).collect();
+        let force: Vec<DVec2> = (0..n).map(|_| DVec2::new(next() - 0.5, next() - 0.5) * 100.0).collect();
+        let mut c = Couplings::default();
+        for _ in 0..3000 {
+            let i = (next() * n as f64) as usize;
+            let angle = next() * std::f64::consts::TAU;
+            let members: Vec<(u32, f64)> = (0..(next() * 4.0) as usize).map(|_| (((i + 1 + (next() * 20.0) as usize) % n) as u32, 0.2 + next())).collect();
+            c.push(i, DVec2::from_angle(angle), 1e4 * next(), 10.0 * next(), members.into_iter());
+        }
+        let h = 1.0 / 120.0;
+        let solve = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+            let mut c = c.clone();
+            let mut dv = Vec::new();
+            let its = pool.install(|| c.solve(&mass, &vel, &force, DVec2::new(0.0, -9.8), h, &mut dv));
+            (its, dv)
+        };
+        let (its, dv) = solve(1);
+        let bits = |v: &[DVec2]| v.iter().flat_map(|d| [d.x.to_bits(), d.y.to_bits()]).collect::<Vec<_>>();
+        for threads in [2, 3] {
+            let (its_t, dv_t) = solve(threads);
+            assert_eq!(its_t, its);
+            assert_eq!(bits(&dv_t), bits(&dv), "{threads} threads");
+        }
+        assert!(its > 1 && its < MAX_ITERATIONS, "{its}");
+        // dv solves the system as written with the couplings themselves: M dv + sum c g (g . dv)
+        // against h (F + M a_g) - h^2 sum kappa g (g . v)
+        let mut lhs: Vec<DVec2> = dv.iter().zip(&mass).map(|(&d, &m)| d * m).collect();
+        let mut rhs: Vec<DVec2> = force.iter().zip(&mass).map(|(&f, &m)| (f + DVec2::new(0.0, -9.8) * m) * h).collect();
+        for l in 0..c.len() {
+            c.spread(l, (h * h * c.kappa[l] + h * c.delta[l]) * c.project(l, &dv), &mut lhs);
+            c.spread(l, -h * h * c.kappa[l] * c.project(l, &vel), &mut rhs);
+        }
+        let scale = rhs.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let worst = lhs.iter().zip(&rhs).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
+        assert!(worst < 1e-4 * scale, "residual {worst} of {scale}");
     }
 
     #[test]

@@ -13,9 +13,10 @@
 //! it, and every coupling's terms on `i` and on its group sum to zero: momentum is kept to the
 //! solve's residual. A stiff or strongly damped contact is then stable at any substep, and the
 //! step needs only the substeps its CFL bound asks for. Each body's right-hand side and row
-//! of `A` are summed over its couplings in their order, rows in parallel (`ROWS_PER_TASK`), and
-//! the iterations' dot products in a fixed order on one thread: the same bits for any thread
-//! count.
+//! of `A` are summed over its places among the couplings' nodes in their order (the order one
+//! pass over the couplings would add them in), and `A p` row by row, rows in tasks
+//! (`ROWS_PER_TASK`); the iterations' dot products run in a fixed order on one thread: the same
+//! bits for any thread count.
 
 use glam::DVec2;
 use rayon::prelude::*;
@@ -25,12 +26,17 @@ pub const SOLVE_TOLERANCE: f64 = 1e-6;
 /// Most conjugate-gradient iterations of one solve.
 pub const MAX_ITERATIONS: u32 = 200;
 
-/// Bodies per task of the rows' assembly (a landing `rain-1000` assembles 8,000 couplings a
-/// substep, about 0.45 ms on one thread; the iterations cost 13 microseconds each and stay on
-/// one).
+/// Bodies per task of the rows' assembly and of `A p` (the landing `rain-1000` assembles
+/// 8,000 to 25,000 couplings a substep, 0.45 to 2.2 ms on one thread as one pass over the
+/// couplings; its iterations take 13 to 22 microseconds each). A solve of one task's rows (a
+/// funnel's) runs on the calling thread.
 const ROWS_PER_TASK: usize = 128;
 
+/// No place in the row at hand (`Couplings::slots`).
 const NO_SLOT: u32 = u32::MAX;
+
+/// A row of `A`'s off-diagonal blocks: `(column, block)`.
+type Row = Vec<(u32, [f64; 3])>;
 
 /// Couplings per task of their terms (`g . v`, the coefficients).
 const COUPLINGS_PER_TASK: usize = 1024;
@@ -49,10 +55,12 @@ pub struct Couplings {
     coeff: Vec<f64>,
     /// Per coupling, `-h^2 kappa (g . v)`: its term of the right-hand side along `g`.
     load: Vec<f64>,
-    /// Per body, the couplings it is a node of, in their order: `incident[start[a]..end[a]]`.
-    incident: Vec<u32>,
+    /// Per body, its places among the couplings' nodes, `(coupling, node)` (node 0 the body,
+    /// `k + 1` member `k`), in their order: `incident[start[a]..start[a + 1]]`; `next` is the
+    /// fill's cursor.
+    incident: Vec<(u32, u32)>,
     start: Vec<u32>,
-    end: Vec<u32>,
+    next: Vec<u32>,
     /// Per task of `ROWS_PER_TASK` rows, each body's place in the row at hand (`NO_SLOT` where
     /// it has none; every row puts back what it set).
     slots: Vec<Vec<u32>>,
@@ -61,7 +69,7 @@ pub struct Couplings {
     /// The off-diagonal blocks of `A`, row by row: `(column, block)` in the order the
     /// couplings first reach them (assembled once a solve, so that an iteration reads each
     /// block once instead of every coupling's members twice).
-    rows: Vec<Vec<(u32, [f64; 3])>>,
+    rows: Vec<Row>,
     r: Vec<DVec2>,
     z: Vec<DVec2>,
     p: Vec<DVec2>,
@@ -140,17 +148,22 @@ impl Couplings {
 
     /// `y = A x`, from the assembled blocks (rows in parallel).
     fn apply(&self, x: &[DVec2], y: &mut [DVec2]) {
-        y.par_iter_mut().enumerate().with_min_len(ROWS_PER_TASK).for_each(|(a, y)| {
+        let row = |(a, y): (usize, &mut DVec2)| {
             let mut sum = times(&self.diagonal[a], x[a]);
             for (b, block) in &self.rows[a] {
                 sum += times(block, x[*b as usize]);
             }
             *y = sum;
-        });
+        };
+        // one task's rows on this thread: a pool's hand-off costs more than a funnel's rows
+        if y.len() <= ROWS_PER_TASK {
+            y.iter_mut().enumerate().for_each(row);
+        } else {
+            y.par_iter_mut().enumerate().with_min_len(ROWS_PER_TASK).for_each(row);
+        }
     }
 
-    /// Lists each body's couplings in their order (`incident`; one entry a coupling, however
-    /// many of its nodes the body is).
+    /// Lists each body's places among the couplings' nodes in their order (`incident`).
     fn index_incidence(&mut self, n: usize) {
         self.start.clear();
         self.start.resize(n + 1, 0);
@@ -163,19 +176,17 @@ impl Couplings {
         for a in 0..n {
             self.start[a + 1] += self.start[a];
         }
-        self.end.clear();
-        self.end.extend_from_slice(&self.start[..n]);
+        self.next.clear();
+        self.next.extend_from_slice(&self.start[..n]);
         self.incident.clear();
-        self.incident.resize(self.start[n] as usize, 0);
+        self.incident.resize(self.start[n] as usize, (0, 0));
         for l in 0..self.len() {
             let (lo, hi) = (self.range[l].0 as usize, self.range[l].1 as usize);
             let body = self.body[l];
-            for a in std::iter::once(body).chain(self.members[lo..hi].iter().map(|&(j, _)| j)) {
-                let (first, end) = (self.start[a as usize], &mut self.end[a as usize]);
-                if *end == first || self.incident[*end as usize - 1] != l as u32 {
-                    self.incident[*end as usize] = l as u32;
-                    *end += 1;
-                }
+            for (node, a) in std::iter::once(body).chain(self.members[lo..hi].iter().map(|&(j, _)| j)).enumerate() {
+                let at = &mut self.next[a as usize];
+                self.incident[*at as usize] = (l as u32, node as u32);
+                *at += 1;
             }
         }
     }
@@ -206,56 +217,64 @@ impl Couplings {
         }
         let (mut diagonal, mut rows, mut slots) = (std::mem::take(&mut self.diagonal), std::mem::take(&mut self.rows), std::mem::take(&mut self.slots));
         let this = &*self;
-        let row_of = |a: usize, diagonal: &mut [f64; 3], row: &mut Vec<(u32, [f64; 3])>, r: &mut DVec2, slot: &mut [u32]| {
+        let row_of = |a: usize, diagonal: &mut [f64; 3], row: &mut Row, r: &mut DVec2, slot: &mut [u32]| {
             *r = base(a);
             row.clear();
-            for &l in &this.incident[this.start[a] as usize..this.end[a] as usize] {
+            for &(l, node) in &this.incident[this.start[a] as usize..this.start[a + 1] as usize] {
                 let l = l as usize;
                 let (nrm, c) = (this.normal[l], this.coeff[l]);
                 let f = nrm * this.load[l];
                 let (body, members) = (this.body[l], &this.members[this.range[l].0 as usize..this.range[l].1 as usize]);
-                // node a's (weight `wa`) pairs with each node b of the coupling
-                let mut pairs = |wa: f64| {
-                    for (b, wb) in std::iter::once((body, 1.0)).chain(members.iter().map(|&(j, s)| (j, -s))) {
-                        let w = wa * wb * c;
-                        let block = [w * nrm.x * nrm.x, w * nrm.x * nrm.y, w * nrm.y * nrm.y];
-                        let target = if b as usize == a {
-                            &mut *diagonal
-                        } else {
-                            let at = &mut slot[b as usize];
-                            if *at == NO_SLOT {
-                                *at = row.len() as u32;
-                                row.push((b, [0.0; 3]));
-                            }
-                            &mut row[*at as usize].1
-                        };
-                        for (t, v) in target.iter_mut().zip(block) {
-                            *t += v;
+                // node a's (weight `wa`) pairs with each node b of the coupling (weight `wb`: 1
+                // for the body, `-s_j` for a member), `wa wb c` each
+                let mut add = |b: u32, w: f64| {
+                    let block = [w * nrm.x * nrm.x, w * nrm.x * nrm.y, w * nrm.y * nrm.y];
+                    let target = if b as usize == a {
+                        &mut *diagonal
+                    } else {
+                        let at = &mut slot[b as usize];
+                        if *at == NO_SLOT {
+                            *at = row.len() as u32;
+                            row.push((b, [0.0; 3]));
                         }
+                        &mut row[*at as usize].1
+                    };
+                    for (t, v) in target.iter_mut().zip(block) {
+                        *t += v;
+                    }
+                };
+                let mut pairs = |wa: f64| {
+                    add(body, wa * 1.0 * c);
+                    for &(j, s) in members {
+                        add(j, wa * -s * c);
                     }
                 };
                 // as one pass would: `y[i] += f` for the body, `y[j] -= f s_j` for a member
-                if body as usize == a {
+                if node == 0 {
                     *r += f;
                     pairs(1.0);
-                }
-                for &(j, s) in members {
-                    if j as usize == a {
-                        *r -= f * s;
-                        pairs(-s);
-                    }
+                } else {
+                    let s = members[node as usize - 1].1;
+                    *r -= f * s;
+                    pairs(-s);
                 }
             }
             for &(b, _) in row.iter() {
                 slot[b as usize] = NO_SLOT;
             }
         };
-        let chunks = diagonal.par_chunks_mut(ROWS_PER_TASK).zip(rows[..n].par_chunks_mut(ROWS_PER_TASK)).zip(r.par_chunks_mut(ROWS_PER_TASK));
-        chunks.zip(slots[..tasks].par_iter_mut()).enumerate().for_each(|(task, (((d, rw), r), slot))| {
+        // the rows `first..` of one task
+        let task = |first: usize, d: &mut [[f64; 3]], rw: &mut [Row], r: &mut [DVec2], slot: &mut [u32]| {
             for (k, ((d, row), r)) in d.iter_mut().zip(rw.iter_mut()).zip(r.iter_mut()).enumerate() {
-                row_of(task * ROWS_PER_TASK + k, d, row, r, slot);
+                row_of(first + k, d, row, r, slot);
             }
-        });
+        };
+        if tasks == 1 {
+            task(0, &mut diagonal, &mut rows[..n], r, &mut slots[0]);
+        } else {
+            let chunks = diagonal.par_chunks_mut(ROWS_PER_TASK).zip(rows[..n].par_chunks_mut(ROWS_PER_TASK)).zip(r.par_chunks_mut(ROWS_PER_TASK));
+            chunks.zip(slots[..tasks].par_iter_mut()).enumerate().for_each(|(t, (((d, rw), r), slot))| task(t * ROWS_PER_TASK, d, rw, r, slot));
+        }
         (self.diagonal, self.rows, self.slots) = (diagonal, rows, slots);
     }
 
@@ -267,8 +286,17 @@ impl Couplings {
         let mut r = std::mem::take(&mut self.r);
         let (mut coeff, mut load) = (std::mem::take(&mut self.coeff), std::mem::take(&mut self.load));
         let this = &*self;
-        let terms = (0..this.len()).into_par_iter().with_min_len(COUPLINGS_PER_TASK);
-        terms.map(|l| (h * h * this.kappa[l] + h * this.delta[l], -h * h * this.kappa[l] * this.project(l, vel))).unzip_into_vecs(&mut coeff, &mut load);
+        let term = |l: usize| (h * h * this.kappa[l] + h * this.delta[l], -h * h * this.kappa[l] * this.project(l, vel));
+        if this.len() <= COUPLINGS_PER_TASK {
+            coeff.clear();
+            load.clear();
+            for (a, b) in (0..this.len()).map(term) {
+                coeff.push(a);
+                load.push(b);
+            }
+        } else {
+            (0..this.len()).into_par_iter().with_min_len(COUPLINGS_PER_TASK).map(term).unzip_into_vecs(&mut coeff, &mut load);
+        }
         (self.coeff, self.load) = (coeff, load);
         self.assemble(mass, |a| (force[a] + gravity * mass[a]) * h, &mut r);
         // block-Jacobi preconditioner: the inverse of A's 2x2 diagonal blocks

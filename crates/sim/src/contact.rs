@@ -124,7 +124,8 @@ impl Pieces {
 
     /// Evaluates every piece of primitive `i` where the primitives are now: returns the sum of
     /// the reactions on `i` and pushes the equal and opposite ones, shared among each pressing
-    /// object's members in proportion to their field at the seed, onto `reactions`. Right after
+    /// object's members in proportion to their field at the seed, onto `reactions` (on the
+    /// members' bodies: a bulge's reaction acts on its parent, which carries it). Right after
     /// the pieces were recorded the pressing centres are where they were (`fresh`), and only the
     /// members' velocities are summed.
     pub fn evaluate(&mut self, prims: &Primitives, i: usize, stiffness: f64, damping: f64, reactions: &mut Vec<(u32, DVec2)>) -> DVec2 {
@@ -151,7 +152,7 @@ impl Pieces {
             if let Touching::Object(_) = p.with {
                 for &(j, fj) in self.members(&p) {
                     if fj > 0.0 {
-                        reactions.push((j, -force * (fj / p.field)));
+                        reactions.push((prims.body_of(j as usize) as u32, -force * (fj / p.field)));
                     }
                 }
             }

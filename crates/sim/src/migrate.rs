@@ -23,7 +23,8 @@ use crate::state::{flags, Primitives, Seed, NONE};
 pub struct PrimOut {
     /// Sum of the reactions on this primitive (evaluated from `contacts` in each substep).
     pub force: DVec2,
-    /// Equal and opposite reactions on primitives of other objects.
+    /// Equal and opposite reactions on the body primitives of other objects (a bulge's on its
+    /// parent, which carries it).
     pub reactions: Vec<(u32, DVec2)>,
     /// Primitives of the same object that invalidate one of its seeds (influence edges).
     pub edges: Vec<u32>,

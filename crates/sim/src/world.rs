@@ -914,7 +914,7 @@ impl World {
         }
         for o in &self.outs {
             for &(j, f) in &o.reactions {
-                self.forces[self.prims.body_of(j as usize)] += f;
+                self.forces[j as usize] += f;
             }
         }
         let implicit = self.solver.implicit;

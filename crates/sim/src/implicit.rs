@@ -396,6 +396,14 @@ mod tests {
     }
 
     #[test]
+    fn no_bodies_solve_to_nothing() {
+        // every blob removed (the app's right-click): no rows, no task
+        let mut dv = vec![DVec2::ONE];
+        assert_eq!(Couplings::default().solve(&[], &[], &[], DVec2::new(0.0, -9.8), 1.0 / 60.0, &mut dv), 0);
+        assert!(dv.is_empty());
+    }
+
+    #[test]
     fn rows_in_tasks_solve_to_the_same_bits_and_the_couplings_system() {
         // 700 bodies (six tasks of rows), 3,000 couplings of 0 to 3 members, some repeated
         let n = 700;

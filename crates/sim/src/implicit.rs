@@ -226,7 +226,8 @@ impl Couplings {
                 let f = nrm * this.load[l];
                 let (body, members) = (this.body[l], &this.members[this.range[l].0 as usize..this.range[l].1 as usize]);
                 // node a's (weight `wa`) pairs with each node b of the coupling (weight `wb`: 1
-                // for the body, `-s_j` for a member), `wa wb c` each
+                // for the body, `-s_j` for a member), `wa wb c` each (`wa c` the body's: the
+                // product with 1 is exact)
                 let mut add = |b: u32, w: f64| {
                     let block = [w * nrm.x * nrm.x, w * nrm.x * nrm.y, w * nrm.y * nrm.y];
                     let target = if b as usize == a {
@@ -244,7 +245,7 @@ impl Couplings {
                     }
                 };
                 let mut pairs = |wa: f64| {
-                    add(body, wa * 1.0 * c);
+                    add(body, wa * c);
                     for &(j, s) in members {
                         add(j, wa * -s * c);
                     }

@@ -14,7 +14,7 @@ use crate::sector::{Near, Sectors, SEEDS_PER_SECTOR};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
 use crate::obstacle::Obstacles;
-use crate::root::{first_point, migrate_safeguarded_from, migrate_with, Ending, Method};
+use crate::root::{first_point, migrate_with, Ending, Method, Rule, Search};
 use crate::grid::{within_reach, Neighbours};
 use crate::state::{flags, Primitives, Seed, NONE};
 
@@ -256,17 +256,29 @@ fn mark_reached(ctx: &Ctx, i: usize, seeds: &[Seed], pass: Pass, out: &mut PrimO
 }
 
 /// A migration task's scratch (one per task, reused): the sector lists of the primitive at
-/// hand and, per seed, what the migration found before the seeds moved (`Plan`).
+/// hand and, per seed, what the migration found before the seeds moved (`Plan`) and its
+/// search (`Lockstep`).
 #[derive(Clone, Debug, Default)]
 pub struct Scratch {
     pub sectors: Sectors,
     plan: Vec<Plan>,
-    first: Vec<(f64, f64, SeedSample)>,
+    lockstep: Lockstep,
+}
+
+/// The safeguarded migrations of one primitive's seeds, run in lockstep (`migrate_in_lockstep`):
+/// per seed its search; per round the points asked for, `(seed, t)` in seed order, and their
+/// samples.
+#[derive(Clone, Debug, Default)]
+struct Lockstep {
+    search: Vec<Search<SeedSample>>,
+    asked: Vec<(u32, f64)>,
+    next: Vec<(u32, f64)>,
+    samples: Vec<(f64, f64, SeedSample)>,
 }
 
 /// What a seed's migration does, found before any seed moves: the seeds that migrate make
-/// their first evaluations there, two or four of one sector together (`field_pair`, the same
-/// bits as one by one) where they all start where they read the sector's list.
+/// their evaluations in rounds, two or four of one sector together (`field_pair`, the same bits
+/// as one by one) where they read the sector's list (`migrate_in_lockstep`).
 #[derive(Clone, Copy, Debug)]
 enum Plan {
     /// No changed bulge reaches it (`Ctx::changed`).
@@ -280,7 +292,7 @@ enum Plan {
 
 /// Migrates the seeds of body primitive `i` and computes its contact output.
 pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut PrimOut, scratch: &mut Scratch, pass: Pass) {
-    let Scratch { sectors, plan, first } = scratch;
+    let Scratch { sectors, plan, lockstep } = scratch;
     let prims = ctx.prims;
     out.edges.clear();
     out.fuse.clear();
@@ -364,7 +376,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             }
         }));
         if ctx.method == Method::Safeguarded {
-            first_evaluations(ctx, x, sectors, plan, first);
+            migrate_in_lockstep(ctx, x, r, sectors, plan, lockstep);
         }
     }
     let lone = lone_seed(r);
@@ -417,20 +429,17 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             Plan::Migrates { t_hi, start } => (if check_obstacles { out.rays.hit(k, r) } else { None }, t_hi, start),
         };
         let u = ctx.axes[k];
-        let (tol, track, safeguarded) = (ctx.tolerance, ctx.track * r, ctx.method == Method::Safeguarded);
-        let m = if ctx.gains {
-            let eval = |t: f64| seed_sample_gains(sectors.list(k, t), x + u * t, u);
-            let m = if safeguarded { migrate_safeguarded_from(start, t_hi, tol, track, first[k], eval) } else { migrate_with(ctx.method, start, t_hi, tol, track, eval) };
-            out.gains[k] = m.sample.gains;
-            m
+        let (tol, track) = (ctx.tolerance, ctx.track * r);
+        let m = if ctx.method == Method::Safeguarded {
+            lockstep.search[k].result()
+        } else if ctx.gains {
+            migrate_with(ctx.method, start, t_hi, tol, track, |t: f64| seed_sample_gains(sectors.list(k, t), x + u * t, u))
         } else {
-            let eval = |t: f64| seed_sample(sectors.list(k, t), x + u * t, u);
-            if safeguarded {
-                migrate_safeguarded_from(start, t_hi, tol, track, first[k], eval)
-            } else {
-                migrate_with(ctx.method, start, t_hi, tol, track, eval)
-            }
+            migrate_with(ctx.method, start, t_hi, tol, track, |t: f64| seed_sample(sectors.list(k, t), x + u * t, u))
         };
+        if ctx.gains {
+            out.gains[k] = m.sample.gains;
+        }
         out.evals += m.evals;
         out.max_evals = out.max_evals.max(m.evals);
         let s = m.sample;
@@ -492,57 +501,85 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     out.fuse.dedup();
 }
 
-/// The first evaluation of each seed that `plan` migrates, into `first` (at the point where its
-/// migration starts, `root::first_point`): consecutive seeds of one sector together where they
-/// all read the sector's list there (`field_pair`), four where the processor takes quads, else
-/// two, else one by one.
-fn first_evaluations(ctx: &Ctx, x: DVec2, sectors: &Sectors, plan: &[Plan], first: &mut Vec<(f64, f64, SeedSample)>) {
-    let n = plan.len();
-    first.resize(n, Default::default());
-    let wide = quads();
-    let at = |k: usize| match plan[k] {
-        Plan::Migrates { t_hi, start, .. } => Some(first_point(start, t_hi)),
+/// The safeguarded migrations of the seeds that `plan` migrates (primitive at `x`, radius of
+/// influence `r`), each ending in its `lockstep.search`: every search makes its first evaluation where its
+/// migration starts (`root::first_point`), then each round asks each unfinished search for its
+/// next point and evaluates the round's points together (`evaluate_points`). Each search takes
+/// the steps `root::migrate_with(Method::Safeguarded, ..)` would, on evaluations with the same
+/// bits, so each seed ends where it would alone. (Until session 29 only the first evaluations were
+/// made together: in the landing `rain-1000` each step made about 67,000 later ones one by one,
+/// 85% of them with three or more others of their sector.)
+fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[Plan], lockstep: &mut Lockstep) {
+    let Lockstep { search, asked, next, samples } = lockstep;
+    search.resize(plan.len(), Search::default());
+    asked.clear();
+    asked.extend(plan.iter().enumerate().filter_map(|(k, p)| match *p {
+        Plan::Migrates { t_hi, start } => Some((k as u32, first_point(start, t_hi))),
         _ => None,
-    };
-    let mut k = 0;
-    while k < n {
-        let Some(a) = at(k) else {
-            k += 1;
-            continue;
-        };
+    }));
+    evaluate_points(ctx.axes, ctx.gains, x, sectors, asked, samples);
+    let rule = Rule { tol: ctx.tolerance, track: ctx.track * r, newton: true };
+    next.clear();
+    for (&(k, _), &first) in asked.iter().zip(samples.iter()) {
+        let Plan::Migrates { t_hi, start } = plan[k as usize] else { unreachable!("only migrating seeds are asked") };
+        let mut s = Search::new(start, t_hi, first);
+        if let Some(t) = s.next(&rule) {
+            next.push((k, t));
+        }
+        search[k as usize] = s;
+    }
+    while !next.is_empty() {
+        std::mem::swap(asked, next);
+        evaluate_points(ctx.axes, ctx.gains, x, sectors, asked, samples);
+        next.clear();
+        for (&(k, _), &sample) in asked.iter().zip(samples.iter()) {
+            let s = &mut search[k as usize];
+            s.feed(sample);
+            if let Some(t) = s.next(&rule) {
+                next.push((k, t));
+            }
+        }
+    }
+}
+
+/// `seed_sample` (or `seed_sample_gains`, with `gains`) of each seed `k` (axis `axes[k]`, centre
+/// `x`) at its `t` in `points` (in seed order), into `out`: consecutive points of one sector
+/// that read one list there four together where the processor takes quads (three take a quad,
+/// the third's point in the fourth lane too: the lanes are independent), else two, else one by
+/// one.
+fn evaluate_points(axes: &[DVec2], gains: bool, x: DVec2, sectors: &Sectors, points: &[(u32, f64)], out: &mut Vec<(f64, f64, SeedSample)>) {
+    out.resize(points.len(), Default::default());
+    let wide = quads();
+    let mut j = 0;
+    while j < points.len() {
+        let (k, a) = (points[j].0 as usize, points[j].1);
         let list = sectors.list(k, a);
-        // the seeds after `k` that start where they read `list`, within its sector
-        let end = (k / SEEDS_PER_SECTOR + 1) * SEEDS_PER_SECTOR;
-        let mut t = [a; 4];
+        let sector = k / SEEDS_PER_SECTOR;
         let mut m = 1;
-        while m < if wide { 4 } else { 2 } && k + m < end.min(n) {
-            match at(k + m).filter(|&b| std::ptr::eq(list, sectors.list(k + m, b))) {
-                Some(b) => t[m] = b,
-                None => break,
+        while m < if wide { 4 } else { 2 } && j + m < points.len() {
+            let (b, t) = (points[j + m].0 as usize, points[j + m].1);
+            if b / SEEDS_PER_SECTOR != sector || !std::ptr::eq(list, sectors.list(b, t)) {
+                break;
             }
             m += 1;
         }
-        // three seeds take a quad, the third's point in the fourth lane too (the lanes are
-        // independent), rather than a pair and one alone
-        let lane = |l: usize| if m == 3 && l == 3 { 2 } else { l };
-        let point = |l: usize| x + ctx.axes[k + lane(l)] * t[lane(l)];
+        let lane = |l: usize| points[j + if m == 3 && l == 3 { 2 } else { l }];
+        let axis = |l: usize| axes[lane(l).0 as usize];
+        let point = |l: usize| x + axis(l) * lane(l).1;
         match m {
             3 | 4 if wide => {
-                let (p, v) = (std::array::from_fn(point), std::array::from_fn(|l| ctx.axes[k + lane(l)]));
-                let out = if ctx.gains { seed_sample_quad::<true>(list, p, v, true) } else { seed_sample_quad::<false>(list, p, v, true) };
-                first[k..k + m].copy_from_slice(&out[..m]);
+                let (p, v) = (std::array::from_fn(point), std::array::from_fn(axis));
+                let samples = if gains { seed_sample_quad::<true>(list, p, v, true) } else { seed_sample_quad::<false>(list, p, v, true) };
+                out[j..j + m].copy_from_slice(&samples[..m]);
             }
             // (without quads the run stops at two)
             2 => {
-                let (p, v) = ([point(0), point(1)], [ctx.axes[k], ctx.axes[k + 1]]);
-                [first[k], first[k + 1]] = if ctx.gains { seed_sample_pair::<true>(list, p, v) } else { seed_sample_pair::<false>(list, p, v) };
+                let (p, v) = ([point(0), point(1)], [axis(0), axis(1)]);
+                [out[j], out[j + 1]] = if gains { seed_sample_pair::<true>(list, p, v) } else { seed_sample_pair::<false>(list, p, v) };
             }
-            _ => {
-                let u = ctx.axes[k];
-                first[k] = if ctx.gains { seed_sample_gains(list, point(0), u) } else { seed_sample(list, point(0), u) };
-            }
+            _ => out[j] = if gains { seed_sample_gains(list, point(0), axis(0)) } else { seed_sample(list, point(0), axis(0)) },
         }
-        k += m;
+        j += m;
     }
 }
 
@@ -651,7 +688,39 @@ pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, se
 
 #[cfg(test)]
 mod tests {
+    use proptest::prelude::*;
+
     use super::*;
+    use crate::sector::{crowd, WINDOW};
+    use crate::state::axes;
+
+    proptest! {
+        /// Points evaluated together (`evaluate_points`) give each seed's own evaluation at its
+        /// point over the list it reads there, for any seeds asked (in seed order), inside their
+        /// windows or outside (the full list), with and without the gain terms.
+        #[test]
+        fn points_evaluated_together_give_each_seeds_own_bits(
+            others in prop::collection::vec((-150.0..150.0f64, -150.0..150.0f64, 20.0..80.0f64, 0u32..4, any::<bool>()), 12..40),
+            starts in prop::collection::vec(0.0..80.0f64, 60),
+            asked in prop::collection::vec((any::<bool>(), -2.0..2.0f64), 60),
+            gains in any::<bool>(),
+        ) {
+            let (p, nbrs) = crowd(&others);
+            let ax = axes(60);
+            let mut s = Sectors::default();
+            s.build(&p, &nbrs, 0, DVec2::ZERO, &ax, |k| starts[k], 80.0);
+            let points: Vec<(u32, f64)> = (0..60).filter(|&k| asked[k].0).map(|k| (k as u32, (starts[k] + asked[k].1 * WINDOW * 80.0).clamp(0.0, 80.0))).collect();
+            let mut out = Vec::new();
+            evaluate_points(&ax, gains, DVec2::ZERO, &s, &points, &mut out);
+            prop_assert_eq!(out.len(), points.len());
+            for (&(k, t), got) in points.iter().zip(&out) {
+                let (list, u) = (s.list(k as usize, t), ax[k as usize]);
+                let own = if gains { seed_sample_gains(list, u * t, u) } else { seed_sample(list, u * t, u) };
+                // `Debug` writes each float's shortest round trip: equal text, equal bits
+                prop_assert_eq!(format!("{got:?}"), format!("{own:?}"));
+            }
+        }
+    }
 
     #[test]
     fn the_load_is_the_load_tensors_largest_eigenvalue() {

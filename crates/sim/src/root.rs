@@ -7,9 +7,10 @@
 //! `[0, t_hi]`, is never NaN, and is always a point where `h` was evaluated.
 
 /// Where the migration ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Ending {
     /// `|h| <= tol`, or the bracket shrank below the length tolerance.
+    #[default]
     Root,
     /// Still inside at `t_hi` (an obstacle or the radius of influence stops the seed).
     AtHigh,
@@ -69,8 +70,8 @@ impl Method {
 /// fraction of a unit per substep, most seeds cost one evaluation instead of two or three.
 pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, track: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
     match method {
-        Method::Safeguarded => migrate_inner(t_prev, t_hi, tol, track, None, &mut eval, true),
-        Method::Bisection => migrate_inner(t_prev, t_hi, tol, 0.0, None, &mut eval, false),
+        Method::Safeguarded => migrate_inner(t_prev, t_hi, tol, track, &mut eval, true),
+        Method::Bisection => migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, false),
         Method::Newton | Method::Secant => {
             let clamp = |t: f64| if t.is_finite() { t.clamp(0.0, t_hi) } else { 0.5 * t_hi };
             let mut t = clamp(t_prev);
@@ -109,7 +110,7 @@ pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, t
 /// Migrates a seed from `t_prev` to a root in `[0, t_hi]`. `eval(t)` returns
 /// `(h, dh/dt, sample)`; `tol` bounds `|h|` at a root.
 pub fn migrate<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
-    migrate_inner(t_prev, t_hi, tol, 0.0, None, &mut eval, true)
+    migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, true)
 }
 
 /// Where a migration from `t_prev` makes its first evaluation (`t_prev` within `[0, t_hi]`).
@@ -121,56 +122,102 @@ pub fn first_point(t_prev: f64, t_hi: f64) -> f64 {
     }
 }
 
-/// `migrate_with(Method::Safeguarded, ..)` given its first evaluation, `eval(first_point(t_prev,
-/// t_hi))`, made already (seeds of one sector evaluated together, `field_pair`): the same
-/// migration, one evaluation fewer to make.
-pub fn migrate_safeguarded_from<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, first: (f64, f64, S), mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
-    migrate_inner(t_prev, t_hi, tol, track, Some(first), &mut eval, true)
+/// A migration with its evaluations made one by one (`Search`'s loop).
+#[inline(always)]
+fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
+    let first = eval(first_point(t_prev, t_hi));
+    let (mut search, rule) = (Search::new(t_prev, t_hi, first), Rule { tol, track, newton: use_newton });
+    loop {
+        match search.next(&rule) {
+            None => return search.result(),
+            Some(t) => search.feed(eval(t)),
+        }
+    }
 }
 
-/// Inlined into each caller (session 24): a seed's sample (up to 72 bytes with the gain terms)
-/// then moves from its first evaluation to the seed without the copies of a call, and the
-/// migration costs about 80 instructions less (`funnel-36-high`: 5.0 M over 64,600 migrations;
-/// callgrind, 3.1% of 30 steps, and 4.0% of 5 landing `rain-1000` steps).
-#[inline(always)]
-fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, first: Option<(f64, f64, S)>, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
-    let tol_t = 1e-12 * t_hi.max(1.0);
-    let mut t = first_point(t_prev, t_hi);
-    let (mut h, mut dh, mut s) = match first {
-        Some(sample) => sample,
-        None => eval(t),
-    };
-    let mut evals = 1;
-    // Bracket ends: `inside` has h > 0, `outside` h < 0.
-    let mut inside: Option<f64> = None;
-    let mut outside: Option<f64> = None;
-    let mut step = 0.02 * t_hi;
-    loop {
-        if h.abs() <= tol {
-            return Migration { t, h, sample: s, evals, ending: Ending::Root };
+/// A safeguarded migration one evaluation at a time: `next` says where to evaluate, or that the
+/// search is done (its `result`), and the caller evaluates there and `feed`s the sample. `migrate_inner` is this
+/// loop with its evaluations made one by one; the step's seeds of one primitive run theirs in
+/// lockstep (`migrate::migrate_in_lockstep`), so that each round's evaluations of one sector
+/// share a pass over its list (`field_pair`). The same steps either way, so the same bits.
+/// (Its methods are inlined, as `migrate_inner` was into each caller since session 24: a seed's
+/// sample, up to 72 bytes with the gain terms, then moves without the copies of a call.)
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Search<S> {
+    t: f64,
+    h: f64,
+    dh: f64,
+    sample: S,
+    evals: u32,
+    /// Bracket ends: `inside` has h > 0, `outside` h < 0.
+    inside: Option<f64>,
+    outside: Option<f64>,
+    step: f64,
+    t_hi: f64,
+    ending: Ending,
+}
+
+/// What a search stops at and how it steps: `|h| <= tol` is a root, a Newton step of at most
+/// `track` is taken unevaluated (`migrate_with`), and without `newton` it only brackets and halves.
+#[derive(Clone, Copy, Debug)]
+pub struct Rule {
+    pub tol: f64,
+    pub track: f64,
+    pub newton: bool,
+}
+
+impl<S: Copy> Search<S> {
+    /// A search from `t_prev` within `[0, t_hi]` given its first evaluation, at
+    /// `first_point(t_prev, t_hi)`.
+    #[inline(always)]
+    pub fn new(t_prev: f64, t_hi: f64, first: (f64, f64, S)) -> Self {
+        let (h, dh, sample) = first;
+        Search { t: first_point(t_prev, t_hi), h, dh, sample, evals: 1, inside: None, outside: None, step: 0.02 * t_hi, t_hi, ending: Ending::Root }
+    }
+
+    /// The evaluation at the point the last `next` asked for.
+    #[inline(always)]
+    pub fn feed(&mut self, (h, dh, sample): (f64, f64, S)) {
+        (self.h, self.dh, self.sample) = (h, dh, sample);
+        self.evals += 1;
+    }
+
+    /// The migration found, once `next` has returned `None`.
+    #[inline(always)]
+    pub fn result(&self) -> Migration<S> {
+        Migration { t: self.t, h: self.h, sample: self.sample, evals: self.evals, ending: self.ending }
+    }
+
+    /// The search's step from its last evaluation: the point to evaluate next, or `None` where
+    /// the search ends (at `t`, or a tracked Newton step past it).
+    #[inline(always)]
+    pub fn next(&mut self, rule: &Rule) -> Option<f64> {
+        let (t, h, evals, t_hi) = (self.t, self.h, self.evals, self.t_hi);
+        if h.abs() <= rule.tol {
+            return self.end(Ending::Root);
         }
         if h > 0.0 {
             if t >= t_hi {
-                return Migration { t, h, sample: s, evals, ending: Ending::AtHigh };
+                return self.end(Ending::AtHigh);
             }
-            inside = Some(t);
+            self.inside = Some(t);
         } else {
             if t <= 0.0 {
-                return Migration { t, h, sample: s, evals, ending: Ending::AtZero };
+                return self.end(Ending::AtZero);
             }
-            outside = Some(t);
+            self.outside = Some(t);
         }
-        if let (Some(a), Some(b)) = (inside, outside) {
-            if (b - a).abs() <= tol_t || evals >= MAX_EVALS {
-                return Migration { t, h, sample: s, evals, ending: Ending::Root };
+        if let (Some(a), Some(b)) = (self.inside, self.outside) {
+            if (b - a).abs() <= 1e-12 * t_hi.max(1.0) || evals >= MAX_EVALS {
+                return self.end(Ending::Root);
             }
         } else if evals >= MAX_EVALS {
             // Unreachable in practice: doubling steps reach an end of [0, t_hi] long before.
-            let ending = if h > 0.0 { Ending::AtHigh } else { Ending::AtZero };
-            return Migration { t, h, sample: s, evals, ending };
+            return self.end(if h > 0.0 { Ending::AtHigh } else { Ending::AtZero });
         }
-        let newton = if use_newton && dh < 0.0 && dh.is_finite() { t - h / dh } else { f64::NAN };
-        let next = match (inside, outside) {
+        let dh = self.dh;
+        let newton = if rule.newton && dh < 0.0 && dh.is_finite() { t - h / dh } else { f64::NAN };
+        let next = match (self.inside, self.outside) {
             (Some(a), Some(b)) => {
                 let (lo, hi) = if a < b { (a, b) } else { (b, a) };
                 if newton > lo && newton < hi {
@@ -181,24 +228,31 @@ fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, first: O
             }
             (Some(a), None) => {
                 let n = if newton > a { newton.min(a + 0.25 * t_hi) } else { f64::NAN };
-                let n = if n.is_finite() { n } else { a + step };
-                step *= 2.0;
+                let n = if n.is_finite() { n } else { a + self.step };
+                self.step *= 2.0;
                 n.min(t_hi)
             }
             (None, Some(b)) => {
                 let n = if newton < b { newton.max(b - 0.25 * t_hi) } else { f64::NAN };
-                let n = if n.is_finite() { n } else { b - step };
-                step *= 2.0;
+                let n = if n.is_finite() { n } else { b - self.step };
+                self.step *= 2.0;
                 n.max(0.0)
             }
             (None, None) => unreachable!("every evaluated point sets one end"),
         };
-        if next == newton && (next - t).abs() <= track {
-            return Migration { t: next, h, sample: s, evals, ending: Ending::Root };
+        if next == newton && (next - t).abs() <= rule.track {
+            // the tracked step's end, with the sample of the point it left from
+            self.t = next;
+            return self.end(Ending::Root);
         }
-        t = next;
-        (h, dh, s) = eval(t);
-        evals += 1;
+        self.t = next;
+        Some(next)
+    }
+
+    #[inline(always)]
+    fn end(&mut self, ending: Ending) -> Option<f64> {
+        self.ending = ending;
+        None
     }
 }
 

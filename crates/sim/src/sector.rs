@@ -253,27 +253,30 @@ pub fn gather(prims: &Primitives, nbrs: &[u32], i: usize, out: &mut Vec<Near>) {
     }
 }
 
+/// Primitive 0 at the origin, radius of influence 80, among `others` (offset, radius, object,
+/// bulge of 0 or not), and its neighbours sorted by object (tests).
+#[cfg(test)]
+pub(crate) fn crowd(others: &[(f64, f64, f64, u32, bool)]) -> (Primitives, Vec<u32>) {
+    use crate::state::Primitive;
+    let mut p = Primitives::default();
+    let base = Primitive { id: 0, pos: DVec2::ZERO, vel: DVec2::ZERO, mass: 1.0, radius: 80.0, strength: 1.0, material: 0, object: 0, bulge_of: NONE };
+    p.push(base);
+    for (k, &(x, y, r, object, bulge)) in others.iter().enumerate() {
+        let bulge_of = if bulge { 0 } else { NONE };
+        p.push(Primitive { id: k as u32 + 1, pos: DVec2::new(x, y), radius: r, object, bulge_of, strength: 0.3 + r / 100.0, ..base });
+    }
+    let mut nbrs: Vec<u32> = (0..p.len() as u32).filter(|&j| p.pos[j as usize].length() < 80.0 + p.radius[j as usize]).collect();
+    nbrs.sort_unstable_by_key(|&j| (p.object[j as usize], j));
+    (p, nbrs)
+}
+
 #[cfg(test)]
 mod tests {
     use proptest::prelude::*;
 
     use super::*;
     use crate::field::seed_sample;
-    use crate::state::{axes, Primitive};
-
-    /// Primitive 0 at the origin among `others` (offset, radius, object, bulge of 0 or not).
-    fn crowd(others: &[(f64, f64, f64, u32, bool)]) -> (Primitives, Vec<u32>) {
-        let mut p = Primitives::default();
-        let base = Primitive { id: 0, pos: DVec2::ZERO, vel: DVec2::ZERO, mass: 1.0, radius: 80.0, strength: 1.0, material: 0, object: 0, bulge_of: NONE };
-        p.push(base);
-        for (k, &(x, y, r, object, bulge)) in others.iter().enumerate() {
-            let bulge_of = if bulge { 0 } else { NONE };
-            p.push(Primitive { id: k as u32 + 1, pos: DVec2::new(x, y), radius: r, object, bulge_of, strength: 0.3 + r / 100.0, ..base });
-        }
-        let mut nbrs: Vec<u32> = (0..p.len() as u32).filter(|&j| p.pos[j as usize].length() < 80.0 + p.radius[j as usize]).collect();
-        nbrs.sort_unstable_by_key(|&j| (p.object[j as usize], j));
-        (p, nbrs)
-    }
+    use crate::state::axes;
 
     proptest! {
         /// Inside its window a seed's sector list gives the very bits of the full list.

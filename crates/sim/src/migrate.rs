@@ -502,13 +502,14 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
 }
 
 /// The safeguarded migrations of the seeds that `plan` migrates (primitive at `x`, radius of
-/// influence `r`), each ending in its `lockstep.search`: every search makes its first evaluation where its
-/// migration starts (`root::first_point`), then each round asks each unfinished search for its
-/// next point and evaluates the round's points together (`evaluate_points`). Each search takes
-/// the steps `root::migrate_with(Method::Safeguarded, ..)` would, on evaluations with the same
-/// bits, so each seed ends where it would alone. (Until session 29 only the first evaluations were
-/// made together: in the landing `rain-1000` each step made about 67,000 later ones one by one,
-/// 85% of them with three or more others of their sector.)
+/// influence `r`), each ending in its `lockstep.search`: every search makes its first
+/// evaluation where its migration starts (`root::first_point`), then each round asks each
+/// unfinished search for its next point and evaluates the round's points together
+/// (`evaluate_points`). Each search takes the steps `root::migrate_with(Method::Safeguarded,
+/// ..)` would, on evaluations with the same bits, so each seed ends where it would alone.
+/// (Until session 29 only the first evaluations were made together: in the landing
+/// `rain-1000` each step made about 67,000 later ones one by one, 85% of them in groups of
+/// three or four of one sector.)
 fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[Plan], lockstep: &mut Lockstep) {
     let Lockstep { search, asked, next, samples } = lockstep;
     search.resize(plan.len(), Search::default());

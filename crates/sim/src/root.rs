@@ -136,10 +136,11 @@ fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, eval: &m
 }
 
 /// A safeguarded migration one evaluation at a time: `next` says where to evaluate, or that the
-/// search is done (its `result`), and the caller evaluates there and `feed`s the sample. `migrate_inner` is this
-/// loop with its evaluations made one by one; the step's seeds of one primitive run theirs in
-/// lockstep (`migrate::migrate_in_lockstep`), so that each round's evaluations of one sector
-/// share a pass over its list (`field_pair`). The same steps either way, so the same bits.
+/// search is done (its `result`), and the caller evaluates there and `feed`s the sample.
+/// `migrate_inner` is this loop with its evaluations made one by one; the step's seeds of one
+/// primitive run theirs in lockstep (`migrate::migrate_in_lockstep`), so that each round's
+/// evaluations of one sector share a pass over its list (`field_pair`). The same steps either
+/// way, so the same bits.
 /// (Its methods are inlined, as `migrate_inner` was into each caller since session 24: a seed's
 /// sample, up to 72 bytes with the gain terms, then moves without the copies of a call.)
 #[derive(Clone, Copy, Debug, Default)]
@@ -158,7 +159,8 @@ pub struct Search<S> {
 }
 
 /// What a search stops at and how it steps: `|h| <= tol` is a root, a Newton step of at most
-/// `track` is taken unevaluated (`migrate_with`), and without `newton` it only brackets and halves.
+/// `track` is taken unevaluated (`migrate_with`), and without `newton` it only brackets and
+/// halves.
 #[derive(Clone, Copy, Debug)]
 pub struct Rule {
     pub tol: f64,
@@ -249,6 +251,7 @@ impl<S: Copy> Search<S> {
         Some(next)
     }
 
+    /// Ends the search with `ending` at its `t`.
     #[inline(always)]
     fn end(&mut self, ending: Ending) -> Option<f64> {
         self.ending = ending;

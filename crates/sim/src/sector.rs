@@ -26,16 +26,23 @@ use crate::kernel::{wyvill, ISO};
 use crate::state::{Primitives, NONE};
 use crate::volume::MAX_STRENGTH;
 
-/// Consecutive seeds that share a sector list (4 to 15 cost within a few percent of each other,
-/// counted in instructions and mispredicted branches on the funnel and rain scenes).
-pub const SEEDS_PER_SECTOR: usize = 8;
+/// Consecutive seeds that share a sector list. Since the seeds' later evaluations are grouped
+/// too (`migrate::migrate_in_lockstep`), wider sectors pay: session 29 counted (callgrind, 1
+/// thread, with `WINDOW` 0.1) 4, 6, 8, 10, 12, 15 and 16 seeds at 1,345.8, 1,328.0, 1,280.9,
+/// 1,287.5, 1,266.4, 1,278.2 and 1,270.1 M instructions over 3 landing steps of `rain-1000`
+/// from step 150, and 186.4, 181.1, 175.4, 176.3, 171.6, 173.2 and 172.2 M over 30 steps of
+/// `funnel-36-high` from step 120 (until then 8, where 4 to 15 had cost within a few percent).
+pub const SEEDS_PER_SECTOR: usize = 12;
 
 /// Shortest neighbour list worth sector lists (below it every seed reads the full list; 5 to 12
 /// cost about the same).
 pub const MIN_NEIGHBOURS: usize = 8;
 
-/// Half-width of a seed's window, as a fraction of its primitive's radius of influence.
-pub const WINDOW: f64 = 0.1;
+/// Half-width of a seed's window, as a fraction of its primitive's radius of influence. Session
+/// 29 (12 seeds a sector, the counts above): 0.03, 0.05, 0.07, 0.1 and 0.15 cost 1,266.3,
+/// 1,262.6, 1,263.2, 1,266.4 and 1,274.2 M, and 169.7, 170.2, 170.8, 171.6 and 173.1 M; 0.05
+/// also 0.8% and 0.7% less than 0.1 in the early landing and the falling rain (until then 0.1).
+pub const WINDOW: f64 = 0.05;
 
 /// How a neighbour relates to the primitive whose seeds are evaluated.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -10,7 +10,7 @@ use crate::jacobian::RowShare;
 use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sample_gains, GainTerms, SeedSample, OUT_OF_REACH};
 use crate::field_pair::{quads, seed_sample_pair, seed_sample_quad};
 use crate::obstacle::Rays;
-use crate::sector::{Near, Sectors, SEEDS_PER_SECTOR};
+use crate::sector::{Near, Sectors};
 use crate::kernel::ISO;
 use crate::material::BlendTable;
 use crate::obstacle::Obstacles;
@@ -544,10 +544,10 @@ fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[P
 }
 
 /// `seed_sample` (or `seed_sample_gains`, with `gains`) of each seed `k` (axis `axes[k]`, centre
-/// `x`) at its `t` in `points` (in seed order), into `out`: consecutive points of one sector
-/// that read one list there four together where the processor takes quads (three take a quad,
-/// the third's point in the fourth lane too: the lanes are independent), else two, else one by
-/// one.
+/// `x`) at its `t` in `points` (in seed order), into `out`: consecutive points that read one
+/// list there (their sector's, or the full list outside their windows) four together where the
+/// processor takes quads (three take a quad, the third's point in the fourth lane too: the
+/// lanes are independent), else two, else one by one.
 fn evaluate_points(axes: &[DVec2], gains: bool, x: DVec2, sectors: &Sectors, points: &[(u32, f64)], out: &mut Vec<(f64, f64, SeedSample)>) {
     out.resize(points.len(), Default::default());
     let wide = quads();
@@ -555,11 +555,10 @@ fn evaluate_points(axes: &[DVec2], gains: bool, x: DVec2, sectors: &Sectors, poi
     while j < points.len() {
         let (k, a) = (points[j].0 as usize, points[j].1);
         let list = sectors.list(k, a);
-        let sector = k / SEEDS_PER_SECTOR;
         let mut m = 1;
         while m < if wide { 4 } else { 2 } && j + m < points.len() {
             let (b, t) = (points[j + m].0 as usize, points[j + m].1);
-            if b / SEEDS_PER_SECTOR != sector || !std::ptr::eq(list, sectors.list(b, t)) {
+            if !std::ptr::eq(list, sectors.list(b, t)) {
                 break;
             }
             m += 1;

@@ -104,30 +104,42 @@ impl Boundaries {
                 let k = wrap((r.first + m) as usize);
                 prims.pos[r.prim as usize] + axes[k] * seeds[r.prim as usize * n + k].t
             };
-            // Stitch open runs: end of a -> start of b, nearest first.
+            // Stitch open runs: end of a -> start of b, nearest first. The pairs within `near`
+            // first (a run's end meets the next run's start where the seeds turn invalid, well
+            // within that): where they pair every run, the pairs beyond come after them in the
+            // order and would pair none, so the loops are those of every pair sorted (the
+            // fallback when not); sorting them all was 2% of a landing step's instructions
             self.open.clear();
             self.open.extend((0..self.runs.len() as u32).filter(|&r| !self.runs[r as usize].closed));
-            self.pairs.clear();
-            for &a in &self.open {
-                let ra = self.runs[a as usize];
-                let end = point(&ra, ra.len - 1);
-                for &b in &self.open {
-                    if a != b {
-                        let d = (point(&self.runs[b as usize], 0) - end).length_squared();
-                        self.pairs.push((d, a, b));
+            let r_max = list.iter().map(|&i| prims.radius[i as usize]).fold(0.0, f64::max);
+            for near in [0.25 * r_max * r_max, f64::INFINITY] {
+                self.pairs.clear();
+                for &a in &self.open {
+                    let ra = self.runs[a as usize];
+                    let end = point(&ra, ra.len - 1);
+                    for &b in &self.open {
+                        if a != b {
+                            let d = (point(&self.runs[b as usize], 0) - end).length_squared();
+                            if d <= near || near == f64::INFINITY {
+                                self.pairs.push((d, a, b));
+                            }
+                        }
                     }
                 }
-            }
-            // (distance, a, b) is unique: the unstable sort orders as a stable one would, in place
-            self.pairs.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
-            self.next.clear();
-            self.next.resize(self.runs.len(), u32::MAX);
-            self.claimed.clear();
-            self.claimed.resize(self.runs.len(), false);
-            for &(_, a, b) in &self.pairs {
-                if self.next[a as usize] == u32::MAX && !self.claimed[b as usize] {
-                    self.next[a as usize] = b;
-                    self.claimed[b as usize] = true;
+                // (distance, a, b) is unique: the unstable sort orders as a stable one would, in place
+                self.pairs.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+                self.next.clear();
+                self.next.resize(self.runs.len(), u32::MAX);
+                self.claimed.clear();
+                self.claimed.resize(self.runs.len(), false);
+                for &(_, a, b) in &self.pairs {
+                    if self.next[a as usize] == u32::MAX && !self.claimed[b as usize] {
+                        self.next[a as usize] = b;
+                        self.claimed[b as usize] = true;
+                    }
+                }
+                if self.open.iter().all(|&a| self.next[a as usize] != u32::MAX) {
+                    break;
                 }
             }
             for &a in &self.open {
@@ -188,5 +200,69 @@ impl Boundaries {
     /// Points of one loop.
     pub fn points_of(&self, l: &BoundaryLoop) -> &[DVec2] {
         &self.points[l.start as usize..(l.start + l.len) as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::state::{axes, flags, Primitive, NONE};
+
+    proptest! {
+        /// The runs are stitched as a greedy pass over every pair sorted by distance would
+        /// stitch them, whether the pairs within reach pair every run or the fallback runs
+        /// (primitives far apart, or runs whose ends are far from every start).
+        #[test]
+        fn runs_are_stitched_as_over_every_pair_sorted(
+            prims in prop::collection::vec((-200.0..200.0f64, -200.0..200.0f64, 20.0..80.0f64), 1..6),
+            valid in prop::collection::vec(prop::collection::vec(any::<bool>(), 24), 6),
+            t in prop::collection::vec(0.1..1.0f64, 24),
+        ) {
+            let n = 24;
+            let mut p = Primitives::default();
+            for (k, &(x, y, r)) in prims.iter().enumerate() {
+                p.push(Primitive { id: k as u32, pos: DVec2::new(x, y), vel: DVec2::ZERO, mass: 1.0, radius: r, strength: 1.0, material: 0, object: 0, bulge_of: NONE });
+            }
+            let seeds: Vec<Seed> = (0..prims.len() * n)
+                .map(|s| {
+                    let (i, k) = (s / n, s % n);
+                    let t = t[k] * p.radius[i];
+                    Seed { t, t0: t, t_eq: t, c: 0.0, flags: if valid[i][k] { flags::VALID } else { 0 }, evals: 0, dominated_by: NONE, c_obstacle: 0.0, contracted: false }
+                })
+                .collect();
+            let list: Vec<u32> = (0..prims.len() as u32).collect();
+            let ax = axes(n);
+            let mut b = Boundaries::default();
+            b.add_object::<false>(&p, &seeds, n, &ax, 0, &list);
+            // every pair, sorted, then the greedy pass and its fallback for runs left unpaired
+            let point = |r: &Run, m: u32| p.pos[r.prim as usize] + ax[wrap((r.first + m) as usize, n)] * seeds[r.prim as usize * n + wrap((r.first + m) as usize, n)].t;
+            let open: Vec<u32> = (0..b.runs.len() as u32).filter(|&r| !b.runs[r as usize].closed).collect();
+            let mut pairs = Vec::new();
+            for &a in &open {
+                for &c in open.iter().filter(|&&c| c != a) {
+                    pairs.push(((point(&b.runs[c as usize], 0) - point(&b.runs[a as usize], b.runs[a as usize].len - 1)).length_squared(), a, c));
+                }
+            }
+            pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+            let (mut next, mut claimed) = (vec![u32::MAX; b.runs.len()], vec![false; b.runs.len()]);
+            for &(_, a, c) in &pairs {
+                if next[a as usize] == u32::MAX && !claimed[c as usize] {
+                    next[a as usize] = c;
+                    claimed[c as usize] = true;
+                }
+            }
+            for &a in &open {
+                if next[a as usize] == u32::MAX {
+                    let c = open.iter().copied().find(|&c| !claimed[c as usize]).unwrap_or(a);
+                    next[a as usize] = c;
+                    claimed[c as usize] = true;
+                }
+            }
+            for &a in &open {
+                prop_assert_eq!(b.next[a as usize], next[a as usize], "run {}", a);
+            }
+        }
     }
 }

@@ -104,9 +104,9 @@ impl Boundaries {
                 let k = wrap((r.first + m) as usize);
                 prims.pos[r.prim as usize] + axes[k] * seeds[r.prim as usize * n + k].t
             };
-            // Stitch open runs: end of a -> start of b, nearest first. The pairs within `near`
-            // first (a run's end meets the next run's start where the seeds turn invalid, well
-            // within that): where they pair every run, the pairs beyond come after them in the
+            // Stitch open runs: end of a -> start of b, nearest first. The pairs within half the
+            // largest radius first (`near`, squared; a run's end meets the next run's start where
+            // the seeds turn invalid, well within that): where they pair every run, the pairs beyond come after them in the
             // order and would pair none, so the loops are those of every pair sorted (the
             // fallback when not); sorting them all was 2% of a landing step's instructions
             self.open.clear();

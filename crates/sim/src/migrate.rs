@@ -277,8 +277,9 @@ struct Lockstep {
 }
 
 /// What a seed's migration does, found before any seed moves: the seeds that migrate make
-/// their evaluations in rounds, two or four of one sector together (`field_pair`, the same bits
-/// as one by one) where they read the sector's list (`migrate_in_lockstep`).
+/// their evaluations in rounds, two or four together (`field_pair`, the same bits as one by
+/// one) where consecutive ones read one list: their sector's, or the full list outside their
+/// windows (`migrate_in_lockstep`).
 #[derive(Clone, Copy, Debug)]
 enum Plan {
     /// No changed bulge reaches it (`Ctx::changed`).

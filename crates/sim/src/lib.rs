@@ -4,6 +4,7 @@
 //! `World::step()` advances it, and `World::frame()` gives a read-only view of the result.
 
 pub mod area;
+mod awake;
 pub mod boundary;
 pub mod closing;
 pub mod cohesion;

@@ -398,8 +398,8 @@ impl World {
     /// Advances one step (one frame of `dt`) and returns its metrics. A step that fails (a
     /// non-finite value, an escape) is rolled back and retried with more substeps (see `guard`).
     pub fn step(&mut self) -> &StepMetrics {
-        let pool = self.pool.clone();
-        pool.install(|| self.step_in_pool());
+        let (pool, threads) = (self.pool.clone(), self.threads);
+        pool.install(|| crate::awake::with_a_worker_awake(threads, || self.step_in_pool()));
         &self.metrics
     }
 

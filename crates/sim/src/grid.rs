@@ -143,8 +143,10 @@ pub fn within_reach(a: DVec2, ra: f64, b: DVec2, rb: f64) -> bool {
     (b - a).length_squared() < reach * reach
 }
 
-/// Primitives per parallel task of the rebuild.
-const CHUNK: usize = 64;
+/// Primitives per parallel task of the rebuild. (64 until session 30: `funnel-36-high`'s 36
+/// primitives were then one task, and with the step's other worker kept awake (`awake`) its
+/// steps took 4-6% less time with 16, the rain's within noise.)
+const CHUNK: usize = 16;
 
 impl Neighbours {
     pub fn of(&self, i: usize) -> &[u32] {

@@ -1,7 +1,7 @@
 //! `field::seed_sample` at several points over one list at once: seeds of one sector (the same
 //! list) starting a migration, their points in the lanes of packed doubles: two with SSE2
-//! (which every x86-64 processor has), four with AVX where the processor has it (found at run
-//! time). Each lane runs the very operations of one evaluation in the list's order (the same
+//! (which every x86-64 processor has), four with AVX and eight with AVX-512 where the processor
+//! has them (found at run time). Each lane runs the very operations of one evaluation in the list's order (the same
 //! IEEE operations whatever the width, and no fused multiply-add), and a term that does not
 //! reach a lane's point adds an exact `+0` to its sums (which never hold `-0`: they start at
 //! `+0`, and in round-to-nearest a sum is `-0` only when both terms are), so each lane's result
@@ -54,6 +54,35 @@ pub fn seed_sample_quad<const GAINS: bool>(near: &[Near], p: [DVec2; 4], u: [DVe
     let [a, b] = seed_sample_pair::<GAINS>(near, [p[0], p[1]], [u[0], u[1]]);
     let [c, d] = seed_sample_pair::<GAINS>(near, [p[2], p[3]], [u[2], u[3]]);
     [a, b, c, d]
+}
+
+/// Whether `seed_sample_oct` evaluates its eight points in one pass over the list (AVX-512 F
+/// and DQ); elsewhere it makes two quads.
+pub fn octs() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512dq")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `seed_sample_quad` at eight points, to the bit: in the eight lanes of AVX-512 where `octs()`
+/// (its caller passes it), else as two quads.
+#[inline]
+pub fn seed_sample_oct<const GAINS: bool>(near: &[Near], p: [DVec2; 8], u: [DVec2; 8], octs: bool) -> [(f64, f64, SeedSample); 8] {
+    #[cfg(target_arch = "x86_64")]
+    if octs {
+        // SAFETY: the caller found AVX-512 F and DQ (`octs`)
+        return unsafe { avx512::lanes::<GAINS>(near, p, u) };
+    }
+    let _ = octs;
+    let wide = quads();
+    let a = seed_sample_quad::<GAINS>(near, [p[0], p[1], p[2], p[3]], [u[0], u[1], u[2], u[3]], wide);
+    let b = seed_sample_quad::<GAINS>(near, [p[4], p[5], p[6], p[7]], [u[4], u[5], u[6], u[7]], wide);
+    std::array::from_fn(|k| if k < 4 { a[k] } else { b[k - 4] })
 }
 
 #[cfg(not(target_arch = "x86_64"))]
@@ -249,6 +278,35 @@ mod avx {
     lane_evaluation!("avx", 4);
 }
 
+/// Eight lanes: AVX-512. Its comparisons give bit masks, widened here to lanes of all ones or
+/// zeros (DQ's `movm`) so that the ops are those of the narrower widths (the same predicates).
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use std::arch::x86_64::*;
+
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn widen(k: __mmask8) -> __m512d {
+        _mm512_castsi512_pd(_mm512_movm_epi64(k))
+    }
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn cmp_gt(a: __m512d, b: __m512d) -> __m512d {
+        widen(_mm512_cmp_pd_mask::<_CMP_GT_OS>(a, b))
+    }
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn cmp_nge(a: __m512d, b: __m512d) -> __m512d {
+        widen(_mm512_cmp_pd_mask::<_CMP_NGE_US>(a, b))
+    }
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn sign_bits(v: __m512d) -> i32 {
+        _mm512_movepi64_mask(_mm512_castpd_si512(v)) as i32
+    }
+
+    lane_ops!("avx512f,avx512dq", 8, __m512d, load = _mm512_loadu_pd, store = _mm512_storeu_pd, zero = _mm512_setzero_pd, splat = _mm512_set1_pd, mask = sign_bits;
+        add = _mm512_add_pd, sub = _mm512_sub_pd, mul = _mm512_mul_pd, max = _mm512_max_pd, and = _mm512_and_pd, or = _mm512_or_pd, andnot = _mm512_andnot_pd,
+        gt = cmp_gt, nge = cmp_nge);
+    lane_evaluation!("avx512f,avx512dq", 8);
+}
+
 #[cfg(test)]
 mod tests {
     use proptest::prelude::*;
@@ -317,6 +375,26 @@ mod tests {
             }
         }
 
+        /// So does each lane of an oct, in AVX-512's eight lanes (where the processor has it) and
+        /// as two quads.
+        #[test]
+        fn an_oct_gives_each_points_own_bits(
+            terms in prop::collection::vec((-60.0..60.0f64, -60.0..60.0f64, 10.0..80.0f64, 0.0..3.0f64, 0u8..20, any::<bool>()), 1..30),
+            points in prop::collection::vec((-70.0..70.0f64, -70.0..70.0f64, 0.0..std::f64::consts::TAU), 8),
+        ) {
+            let near = list(&terms);
+            let p: [DVec2; 8] = std::array::from_fn(|k| DVec2::new(points[k].0, points[k].1));
+            let u: [DVec2; 8] = std::array::from_fn(|k| DVec2::from_angle(points[k].2));
+            for wide in [octs(), false] {
+                let oct = seed_sample_oct::<false>(&near, p, u, wide);
+                let gains = seed_sample_oct::<true>(&near, p, u, wide);
+                for k in 0..8 {
+                    prop_assert_eq!(bits(&oct[k]), bits(&seed_sample(&near, p[k], u[k])));
+                    prop_assert_eq!(bits(&gains[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
+                }
+            }
+        }
+
         /// So does each lane of a quad, in AVX's four lanes (where the processor has it) and as
         /// two pairs.
         #[test]
@@ -354,6 +432,13 @@ mod tests {
         let quad = seed_sample_quad::<true>(&near, p, u, quads());
         for k in 0..4 {
             assert_eq!(bits(&quad[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
+        }
+        // and in an oct, with an infinite point and one at the first term's centre
+        let p = [p[0], p[1], p[2], p[3], DVec2::new(f64::INFINITY, 0.0), DVec2::ZERO, DVec2::new(0.0, 50.0), DVec2::new(31.0, 0.5)];
+        let u = [u[0], u[1], u[2], u[3], DVec2::X, DVec2::Y, DVec2::NEG_Y, DVec2::X];
+        let oct = seed_sample_oct::<true>(&near, p, u, octs());
+        for k in 0..8 {
+            assert_eq!(bits(&oct[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
         }
     }
 }

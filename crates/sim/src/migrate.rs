@@ -8,7 +8,7 @@ use glam::DVec2;
 use crate::contact::{ContactPiece, Pieces};
 use crate::jacobian::RowShare;
 use crate::field::{for_each_contracting, own_terms_only, seed_sample, seed_sample_gains, GainTerms, SeedSample, OUT_OF_REACH};
-use crate::field_pair::{quads, seed_sample_pair, seed_sample_quad};
+use crate::field_pair::{octs, quads, seed_sample_oct, seed_sample_pair, seed_sample_quad};
 use crate::obstacle::Rays;
 use crate::sector::{Near, Sectors};
 use crate::kernel::ISO;
@@ -546,28 +546,43 @@ fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[P
 
 /// `seed_sample` (or `seed_sample_gains`, with `gains`) of each seed `k` (axis `axes[k]`, centre
 /// `x`) at its `t` in `points` (in seed order), into `out`: consecutive points that read one
-/// list there (their sector's, or the full list outside their windows) four together where the
-/// processor takes quads (three take a quad, the third's point in the fourth lane too: the
-/// lanes are independent), else two, else one by one.
+/// list there (their sector's, or the full list outside their windows) eight together where the
+/// processor takes octs (five to eight take an oct, the last point in the lanes past them: the
+/// lanes are independent), four where it takes quads (three take a quad), else two, else one by
+/// one. (Most rounds' runs are a whole wedge of 12 seeds: in 20 landing steps of `rain-1000`
+/// 1,286,856 of 2,040,000 points were in runs of 12, 8 + 4 where they were 4 + 4 + 4; with
+/// AVX-512 on this project's VM (AMD EPYC, its 512-bit operations taken as two halves) the
+/// migrations took 7% less time in steps alternating with quads alone, the steps 4%.)
 fn evaluate_points(axes: &[DVec2], gains: bool, x: DVec2, sectors: &Sectors, points: &[(u32, f64)], out: &mut Vec<(f64, f64, SeedSample)>) {
     out.resize(points.len(), Default::default());
-    let wide = quads();
+    let (wide, wider) = (quads(), octs());
+    let most = match (wider, wide) {
+        (true, _) => 8,
+        (false, true) => 4,
+        (false, false) => 2,
+    };
     let mut j = 0;
     while j < points.len() {
         let (k, a) = (points[j].0 as usize, points[j].1);
         let list = sectors.list(k, a);
         let mut m = 1;
-        while m < if wide { 4 } else { 2 } && j + m < points.len() {
+        while m < most && j + m < points.len() {
             let (b, t) = (points[j + m].0 as usize, points[j + m].1);
             if !std::ptr::eq(list, sectors.list(b, t)) {
                 break;
             }
             m += 1;
         }
-        let lane = |l: usize| points[j + if m == 3 && l == 3 { 2 } else { l }];
+        // lanes past the run's repeat its last point (the lanes are independent)
+        let lane = |l: usize| points[j + l.min(m - 1)];
         let axis = |l: usize| axes[lane(l).0 as usize];
         let point = |l: usize| x + axis(l) * lane(l).1;
         match m {
+            5..=8 => {
+                let (p, v) = (std::array::from_fn(point), std::array::from_fn(axis));
+                let samples = if gains { seed_sample_oct::<true>(list, p, v, true) } else { seed_sample_oct::<false>(list, p, v, true) };
+                out[j..j + m].copy_from_slice(&samples[..m]);
+            }
             3 | 4 if wide => {
                 let (p, v) = (std::array::from_fn(point), std::array::from_fn(axis));
                 let samples = if gains { seed_sample_quad::<true>(list, p, v, true) } else { seed_sample_quad::<false>(list, p, v, true) };

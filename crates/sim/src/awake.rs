@@ -12,11 +12,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// worker shares a core with the step's thread, it gives that thread the core back.
 const SPINS_PER_YIELD: u32 = 64;
 
-/// Runs `job` on the current thread of a rayon pool of `threads` threads while one other
-/// worker polls for the tasks it forks (`rayon::yield_now`) instead of sleeping between them;
-/// that worker returns to the pool when `job` ends (or unwinds). With one thread, runs `job`.
-pub(crate) fn with_a_worker_awake<R: Send>(threads: usize, job: impl FnOnce() -> R + Send) -> R {
-    if threads < 2 {
+/// Runs `job` on the current thread of a rayon pool while, with `awake`, one other worker
+/// polls for the tasks it forks (`rayon::yield_now`) instead of sleeping between them; that
+/// worker returns to the pool when `job` ends (or unwinds). (In a pool of one thread the caller
+/// takes the polling half back itself, and nothing polls.)
+pub(crate) fn with_a_worker_awake<R: Send>(awake: bool, job: impl FnOnce() -> R + Send) -> R {
+    if !awake {
         return job();
     }
     let done = AtomicBool::new(false);
@@ -65,9 +66,9 @@ mod tests {
     #[test]
     fn the_job_runs_once_and_its_forks_complete() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        for threads in [1, 2] {
+        for awake in [false, true] {
             let sum = pool.install(|| {
-                with_a_worker_awake(threads, || {
+                with_a_worker_awake(awake, || {
                     use rayon::prelude::*;
                     (0..10_000u32).into_par_iter().with_min_len(100).map(|x| u64::from(x) * u64::from(x)).sum::<u64>()
                 })
@@ -77,9 +78,16 @@ mod tests {
     }
 
     #[test]
+    fn a_pool_of_one_thread_runs_the_job_alone() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let (a, b) = pool.install(|| with_a_worker_awake(true, || rayon::join(|| 1, || 2)));
+        assert_eq!((a, b), (1, 2));
+    }
+
+    #[test]
     fn a_panicking_job_releases_the_worker() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        let r = pool.install(|| std::panic::catch_unwind(|| with_a_worker_awake(2, || panic!("boom"))));
+        let r = pool.install(|| std::panic::catch_unwind(|| with_a_worker_awake(true, || panic!("boom"))));
         assert!(r.is_err());
         // the worker is back: the pool still runs a join on both threads
         let both = pool.install(|| rayon::join(|| rayon::current_thread_index(), || rayon::current_thread_index()));

@@ -205,6 +205,10 @@ pub struct World {
     /// within it then start no further jobs from outside).
     pub(crate) pool: std::sync::Arc<rayon::ThreadPool>,
     pub(crate) threads: usize,
+    /// Whether a step keeps one other worker awake (`awake`): with two threads or more, where
+    /// the machine runs that many at once (on fewer cores the polling worker would take the
+    /// core from the step's own thread).
+    awake: bool,
     pub(crate) volume: VolumeParams,
     pub(crate) mode: VolumeMode,
     /// Fade of each mode's bulges, 0..1 (a switch ramps them over `volume.fade_time`).
@@ -353,6 +357,7 @@ impl World {
             time: 0.0,
             pool: std::sync::Arc::new(pool),
             threads,
+            awake: threads > 1 && std::thread::available_parallelism().is_ok_and(|n| n.get() >= threads),
             volume: scene.volume,
             mode: scene.volume.mode,
             fade_paper: (scene.volume.mode == VolumeMode::Paper) as u8 as f64,
@@ -398,8 +403,8 @@ impl World {
     /// Advances one step (one frame of `dt`) and returns its metrics. A step that fails (a
     /// non-finite value, an escape) is rolled back and retried with more substeps (see `guard`).
     pub fn step(&mut self) -> &StepMetrics {
-        let (pool, threads) = (self.pool.clone(), self.threads);
-        pool.install(|| crate::awake::with_a_worker_awake(threads, || self.step_in_pool()));
+        let (pool, awake) = (self.pool.clone(), self.awake);
+        pool.install(|| crate::awake::with_a_worker_awake(awake, || self.step_in_pool()));
         &self.metrics
     }
 

@@ -550,7 +550,7 @@ fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[P
 /// processor takes octs (five to eight take an oct, the last point in the lanes past them: the
 /// lanes are independent), four where it takes quads (three take a quad), else two, else one by
 /// one. (Most rounds' runs are a whole wedge of 12 seeds: in 20 landing steps of `rain-1000`
-/// 1,286,856 of 2,040,000 points were in runs of 12, 8 + 4 where they were 4 + 4 + 4; with
+/// 1,286,856 of 2,080,443 points were in runs of 12, 8 + 4 where they were 4 + 4 + 4; with
 /// AVX-512 on this project's VM (AMD EPYC, its 512-bit operations taken as two halves) the
 /// migrations took 7% less time in steps alternating with quads alone, the steps 4%.)
 fn evaluate_points(axes: &[DVec2], gains: bool, x: DVec2, sectors: &Sectors, points: &[(u32, f64)], out: &mut Vec<(f64, f64, SeedSample)>) {

@@ -67,13 +67,16 @@ mod tests {
     fn the_job_runs_once_and_its_forks_complete() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         for awake in [false, true] {
+            let runs = std::sync::atomic::AtomicUsize::new(0);
             let sum = pool.install(|| {
                 with_a_worker_awake(awake, || {
                     use rayon::prelude::*;
+                    runs.fetch_add(1, Ordering::Relaxed);
                     (0..10_000u32).into_par_iter().with_min_len(100).map(|x| u64::from(x) * u64::from(x)).sum::<u64>()
                 })
             });
             assert_eq!(sum, (0..10_000u64).map(|x| x * x).sum::<u64>());
+            assert_eq!(runs.load(Ordering::Relaxed), 1);
         }
     }
 
@@ -84,13 +87,20 @@ mod tests {
         assert_eq!((a, b), (1, 2));
     }
 
+    /// A join returns once both halves have: were the flag not set while the job unwinds, the
+    /// polling half (taken by the other worker while the job sleeps) would never return, and
+    /// neither would this test.
     #[test]
     fn a_panicking_job_releases_the_worker() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        let r = pool.install(|| std::panic::catch_unwind(|| with_a_worker_awake(true, || panic!("boom"))));
+        let r = pool.install(|| {
+            std::panic::catch_unwind(|| {
+                with_a_worker_awake(true, || {
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                    panic!("boom")
+                })
+            })
+        });
         assert!(r.is_err());
-        // the worker is back: the pool still runs a join on both threads
-        let both = pool.install(|| rayon::join(|| rayon::current_thread_index(), || rayon::current_thread_index()));
-        assert!(both.0.is_some() && both.1.is_some());
     }
 }

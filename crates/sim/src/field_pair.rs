@@ -1,12 +1,12 @@
 //! `field::seed_sample` at several points over one list at once: seeds of one sector (the same
 //! list) starting a migration, their points in the lanes of packed doubles: two with SSE2
 //! (which every x86-64 processor has), four with AVX and eight with AVX-512 where the processor
-//! has them (found at run time). Each lane runs the very operations of one evaluation in the list's order (the same
-//! IEEE operations whatever the width, and no fused multiply-add), and a term that does not
-//! reach a lane's point adds an exact `+0` to its sums (which never hold `-0`: they start at
-//! `+0`, and in round-to-nearest a sum is `-0` only when both terms are), so each lane's result
-//! has the bits of its own evaluation on any processor. A term's data is read once for all the
-//! points, and its kernel costs one packed polynomial.
+//! has them (found at run time). Each lane runs the very operations of one evaluation in the
+//! list's order (the same IEEE operations whatever the width, and no fused multiply-add), and a
+//! term that does not reach a lane's point adds an exact `+0` to its sums (which never hold
+//! `-0`: they start at `+0`, and in round-to-nearest a sum is `-0` only when both terms are), so
+//! each lane's result has the bits of its own evaluation on any processor. A term's data is read
+//! once for all the points, and its kernel costs one packed polynomial.
 
 use glam::DVec2;
 

@@ -28,17 +28,25 @@ pub fn seed_sample_pair<const GAINS: bool>(near: &[Near], p: [DVec2; 2], u: [DVe
     }
 }
 
+/// Whether the processor has every one of these x86-64 features (found at run time; false on
+/// other processors).
+macro_rules! has_features {
+    ($($feature:tt),+) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            $(std::arch::is_x86_feature_detected!($feature))&&+
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }};
+}
+
 /// Whether `seed_sample_quad` evaluates its four points in one pass over the list (AVX);
 /// elsewhere it makes two pairs.
 pub fn quads() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    has_features!("avx")
 }
 
 /// `seed_sample_pair` at four points, to the bit: in the four lanes of AVX where `quads()`
@@ -59,14 +67,7 @@ pub fn seed_sample_quad<const GAINS: bool>(near: &[Near], p: [DVec2; 4], u: [DVe
 /// Whether `seed_sample_oct` evaluates its eight points in one pass over the list (AVX-512 F
 /// and DQ); elsewhere it makes two quads.
 pub fn octs() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512dq")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    has_features!("avx512f", "avx512dq")
 }
 
 /// `seed_sample_quad` at eight points, to the bit: in the eight lanes of AVX-512 where `octs()`

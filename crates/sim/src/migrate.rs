@@ -555,7 +555,9 @@ fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[P
 /// migrations took 7% less time in steps alternating with quads alone, the steps 4%.)
 fn evaluate_points(axes: &[DVec2], gains: bool, x: DVec2, sectors: &Sectors, points: &[(u32, f64)], out: &mut Vec<(f64, f64, SeedSample)>) {
     out.resize(points.len(), Default::default());
-    let (wide, wider) = (quads(), octs());
+    // (a processor with AVX-512 has AVX: runs of three or four never fall to one by one)
+    let wide = quads();
+    let wider = wide && octs();
     let most = match (wider, wide) {
         (true, _) => 8,
         (false, true) => 4,

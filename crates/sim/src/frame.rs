@@ -71,6 +71,13 @@ pub struct StepMetrics {
     pub field_evals: u64,
     /// Of `field_evals`, those of the bulge update's passes (`PhaseTimes::update`).
     pub update_evals: u64,
+    /// Of `update_evals`, those of the pass with the bulges the update placed (the paper's
+    /// second pass) and those of its correction passes (`controlled` mode); the rest are the
+    /// bulge-free pass's.
+    pub new_bulge_evals: u64,
+    pub correction_evals: u64,
+    /// The correction passes the bulge update ran (at most `volume::MAX_CORRECTIONS`).
+    pub correction_passes: u32,
     /// Seed migrations over the whole step (seeds x substeps, less the kept ones).
     pub seed_migrations: u64,
     /// Seed updates that kept the seed's root instead of migrating it: a rigid root in a substep

@@ -232,15 +232,21 @@ fn a_resting_pile_holds_its_bulges_within_tolerance() {
         s.volume.mode = mode;
         let mut w = world(&s);
         let (mut held_landing, mut held, mut evals, mut worst) = (0, 0, Vec::new(), 0.0f64);
-        let mut update_evals = 0;
+        let (mut update_evals, mut passes) = (0, [0u64; 3]);
         for step in 0..900 {
             let m = *w.step();
             // the update's share of the step: none where the step holds (or has no update)
             assert!(m.update_evals <= m.field_evals && m.phase_ms.update <= m.step_ms, "step {step}: {m:?}");
+            // and its passes' shares of that
+            assert!(m.new_bulge_evals + m.correction_evals <= m.update_evals, "step {step}: {m:?}");
+            assert!(m.correction_passes as usize <= isoblob_sim::volume::MAX_CORRECTIONS && (m.correction_passes > 0 || m.correction_evals == 0), "step {step}: {m:?}");
             if m.bulges_held {
-                assert_eq!((m.update_evals, m.phase_ms.update), (0, 0.0), "step {step} held");
+                assert_eq!((m.update_evals, m.phase_ms.update, m.correction_passes), (0, 0.0, 0), "step {step} held");
             }
             update_evals += m.update_evals;
+            for (sum, e) in passes.iter_mut().zip([m.update_evals - m.new_bulge_evals - m.correction_evals, m.new_bulge_evals, m.correction_evals]) {
+                *sum += e;
+            }
             if step < 240 {
                 held_landing += m.bulges_held as u32;
             } else {
@@ -250,11 +256,14 @@ fn a_resting_pile_holds_its_bulges_within_tolerance() {
             }
         }
         evals.sort_unstable();
-        (held_landing, held, evals[evals.len() / 2], worst, update_evals)
+        (held_landing, held, evals[evals.len() / 2], worst, update_evals, passes)
     };
-    let (landing, held, evals, worst, update_evals) = run(VolumeMode::Controlled);
-    let (_, held_off, evals_off, _, update_evals_off) = run(VolumeMode::Off);
-    assert_eq!(update_evals_off, 0, "no bulge update without volume preservation");
+    let (landing, held, evals, worst, update_evals, passes) = run(VolumeMode::Controlled);
+    let (_, held_off, evals_off, _, update_evals_off, passes_off) = run(VolumeMode::Off);
+    assert_eq!((update_evals_off, passes_off), (0, [0; 3]), "no bulge update without volume preservation");
+    // the bulge-free pass, the pass with the new bulges and the corrections all evaluate, the
+    // pass with the new bulges the most (it migrates nearly every seed of a pressed blob)
+    assert!(passes.iter().all(|&e| e > 0) && passes[1] > passes[0] && passes[1] > passes[2], "evaluations by pass {passes:?}");
     assert!(update_evals > 100_000, "the landing's updates evaluate: {update_evals} in 900 steps");
     assert_eq!(landing, 0, "no step holds while the pile lands");
     assert_eq!(held_off, 0, "nothing to hold without volume preservation");

@@ -359,58 +359,29 @@ mod tests {
     }
 
     proptest! {
-        /// Each lane of a pair has the bits of its own evaluation, with and without gain terms.
+        /// Each lane of a pair, of a quad (in AVX's four lanes where the processor has it, and as
+        /// two pairs) and of an oct (in AVX-512's eight lanes where it has them, and as two quads)
+        /// has the bits of its own evaluation, with and without gain terms.
         #[test]
-        fn a_pair_gives_each_points_own_bits(
-            terms in prop::collection::vec((-60.0..60.0f64, -60.0..60.0f64, 10.0..80.0f64, 0.0..3.0f64, 0u8..20, any::<bool>()), 1..30),
-            points in prop::collection::vec((-70.0..70.0f64, -70.0..70.0f64, 0.0..std::f64::consts::TAU), 2),
-        ) {
-            let near = list(&terms);
-            let p = [DVec2::new(points[0].0, points[0].1), DVec2::new(points[1].0, points[1].1)];
-            let u = [DVec2::from_angle(points[0].2), DVec2::from_angle(points[1].2)];
-            let pair = seed_sample_pair::<false>(&near, p, u);
-            let gains = seed_sample_pair::<true>(&near, p, u);
-            for k in 0..2 {
-                prop_assert_eq!(bits(&pair[k]), bits(&seed_sample(&near, p[k], u[k])));
-                prop_assert_eq!(bits(&gains[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
-            }
-        }
-
-        /// So does each lane of an oct, in AVX-512's eight lanes (where the processor has it) and
-        /// as two quads.
-        #[test]
-        fn an_oct_gives_each_points_own_bits(
+        fn packed_lanes_give_each_points_own_bits(
             terms in prop::collection::vec((-60.0..60.0f64, -60.0..60.0f64, 10.0..80.0f64, 0.0..3.0f64, 0u8..20, any::<bool>()), 1..30),
             points in prop::collection::vec((-70.0..70.0f64, -70.0..70.0f64, 0.0..std::f64::consts::TAU), 8),
         ) {
             let near = list(&terms);
             let p: [DVec2; 8] = std::array::from_fn(|k| DVec2::new(points[k].0, points[k].1));
             let u: [DVec2; 8] = std::array::from_fn(|k| DVec2::from_angle(points[k].2));
-            for wide in [octs(), false] {
-                let oct = seed_sample_oct::<false>(&near, p, u, wide);
-                let gains = seed_sample_oct::<true>(&near, p, u, wide);
-                for k in 0..8 {
-                    prop_assert_eq!(bits(&oct[k]), bits(&seed_sample(&near, p[k], u[k])));
-                    prop_assert_eq!(bits(&gains[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
-                }
-            }
-        }
-
-        /// So does each lane of a quad, in AVX's four lanes (where the processor has it) and as
-        /// two pairs.
-        #[test]
-        fn a_quad_gives_each_points_own_bits(
-            terms in prop::collection::vec((-60.0..60.0f64, -60.0..60.0f64, 10.0..80.0f64, 0.0..3.0f64, 0u8..20, any::<bool>()), 1..30),
-            points in prop::collection::vec((-70.0..70.0f64, -70.0..70.0f64, 0.0..std::f64::consts::TAU), 4),
-        ) {
-            let near = list(&terms);
-            let p: [DVec2; 4] = std::array::from_fn(|k| DVec2::new(points[k].0, points[k].1));
-            let u: [DVec2; 4] = std::array::from_fn(|k| DVec2::from_angle(points[k].2));
+            // (without and with gain terms) per width: the pair, the quads, the octs
+            let (p4, u4) = ([p[0], p[1], p[2], p[3]], [u[0], u[1], u[2], u[3]]);
+            let mut lanes = vec![(seed_sample_pair::<false>(&near, [p[0], p[1]], [u[0], u[1]]).to_vec(), seed_sample_pair::<true>(&near, [p[0], p[1]], [u[0], u[1]]).to_vec())];
             for wide in [quads(), false] {
-                let quad = seed_sample_quad::<false>(&near, p, u, wide);
-                let gains = seed_sample_quad::<true>(&near, p, u, wide);
-                for k in 0..4 {
-                    prop_assert_eq!(bits(&quad[k]), bits(&seed_sample(&near, p[k], u[k])));
+                lanes.push((seed_sample_quad::<false>(&near, p4, u4, wide).to_vec(), seed_sample_quad::<true>(&near, p4, u4, wide).to_vec()));
+            }
+            for wide in [octs(), false] {
+                lanes.push((seed_sample_oct::<false>(&near, p, u, wide).to_vec(), seed_sample_oct::<true>(&near, p, u, wide).to_vec()));
+            }
+            for (plain, gains) in &lanes {
+                for k in 0..plain.len() {
+                    prop_assert_eq!(bits(&plain[k]), bits(&seed_sample(&near, p[k], u[k])));
                     prop_assert_eq!(bits(&gains[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
                 }
             }

@@ -738,21 +738,23 @@ impl World {
     }
 
     /// Migrates the seeds of `subset`; with `pieces` false their contact pieces are left to
-    /// `contact_outputs`.
+    /// `contact_outputs`. Returns the field evaluations it made (also counted in `m`).
     #[allow(clippy::too_many_arguments)]
-    fn migrate(&mut self, pass: Pass, subset: Subset, track: f64, reuse: bool, pieces: bool, m: &mut StepMetrics) {
+    fn migrate(&mut self, pass: Pass, subset: Subset, track: f64, reuse: bool, pieces: bool, m: &mut StepMetrics) -> u64 {
         let t = Instant::now();
         self.each_body(Job::Migrate { pass, subset }, track, reuse, pieces);
-        let n = self.n_seeds;
+        let (n, mut evals) = (self.n_seeds, 0);
         for (i, o) in self.outs.iter().enumerate() {
             if subset == Subset::All || self.affected[i] {
-                m.field_evals += o.evals as u64;
+                evals += o.evals as u64;
                 m.evals_per_seed_max = m.evals_per_seed_max.max(o.max_evals);
                 m.seed_migrations += (n - o.kept as usize) as u64;
                 m.seeds_kept += o.kept as u64;
             }
         }
+        m.field_evals += evals;
         m.phase_ms.migrate += ms(t);
+        evals
     }
 
     /// The contact pieces of the body primitives whose last migration left them for later (the

@@ -192,9 +192,7 @@ impl World {
         self.bulge_changed.clear();
         self.bulge_changed.resize(self.prims.len() - self.bodies, true);
         self.mark_affected();
-        let evals = m.field_evals;
-        self.migrate(Pass::NewBulges, Subset::ReachedByChangedBulges, track, false, false, m);
-        m.new_bulge_evals += m.field_evals - evals;
+        m.new_bulge_evals += self.migrate(Pass::NewBulges, Subset::ReachedByChangedBulges, track, false, false, m);
         if fc <= 0.0 {
             return;
         }
@@ -259,9 +257,7 @@ impl World {
                 break;
             }
             self.mark_affected();
-            let evals = m.field_evals;
-            self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
-            m.correction_evals += m.field_evals - evals;
+            m.correction_evals += self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
             m.correction_passes += 1;
         }
     }

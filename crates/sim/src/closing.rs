@@ -13,6 +13,13 @@
 //! an obstacle's normal toward each obstacle within `R_i + |v_i| h`. An approach speed `-v_n` is
 //! the normal part of a relative velocity (a contracting object's field-weighted velocity is a
 //! weighted mean of its members'), so it never exceeds that bound.
+//!
+//! The candidates are the body primitives, each with a radius that covers its bulges
+//! (`Candidate::radius`): a bulge moves with its parent at its parent's velocity, so it adds no
+//! relative speed its parent does not, and a body whose cover is out of reach has neither
+//! itself nor a bulge within reach. Until session 32 every bulge was a candidate of its own:
+//! 217 primitives in `funnel-36-high` for 36 bodies, whose searches read about 50 candidates
+//! each, where they read about 10 now.
 
 use glam::DVec2;
 use rayon::prelude::*;
@@ -31,24 +38,30 @@ pub struct ClosingSpeeds {
     /// For each body primitive, its fastest approach to an obstacle within reach (part of
     /// `speed`; the CFL bound holds it to `solver.cfl_obstacle`).
     pub wall: Vec<f64>,
-    /// For each body primitive, the fastest approach of the same primitives and obstacles along
-    /// the line between them (`-d . (v_j - v_i) / |d|`, 0 for those moving apart or passing
-    /// side by side; an obstacle's is already normal): what a held bulge update may not miss
+    /// For each body primitive, the fastest approach of the same bodies and obstacles along the
+    /// line between the centres (`-d . (v_j - v_i) / |d|`, 0 for those moving apart or passing
+    /// side by side; an obstacle's is already normal; until session 32 a bulge's line from its
+    /// own centre counted too): what a held bulge update may not miss
     /// (`World::hold_bulges`), where `speed` also counts a blob sliding past another.
     pub approach: Vec<f64>,
-    /// Every primitive's speed `|v_j|`, once a step: each primitive reads its candidates' from
-    /// here instead of taking a square root per candidate (about 30 a primitive in a falling rain).
+    /// Every body primitive's speed `|v_j|`, once a step: each primitive reads its candidates'
+    /// from here instead of taking a square root per candidate (about 30 a primitive in a falling
+    /// rain).
     norms: Vec<f64>,
+    /// Every body primitive's radius covering its bulges (`Candidate::radius`).
+    covers: Vec<f64>,
     /// The primitives as the candidates are read, in the grid's cell order (`Grid::items`):
     /// each search reads a few runs of memory instead of one index into four arrays a candidate.
     cells: Vec<Candidate>,
 }
 
-/// A primitive as a closing speed's search reads it.
+/// A body primitive as a closing speed's search reads it.
 #[derive(Clone, Copy, Debug, Default)]
 struct Candidate {
     pos: DVec2,
     vel: DVec2,
+    /// Its radius of influence, or more where a bulge reaches farther from its centre (`|x_b -
+    /// x_j| + R_b`): the disc that holds every disc of the body and its bulges.
     radius: f64,
     norm: f64,
     index: usize,
@@ -56,14 +69,20 @@ struct Candidate {
 
 impl ClosingSpeeds {
     /// Computes the speeds of the first `bodies` primitives of `prims` (bulges move with their
-    /// parents and count as neighbours) for a step of `dt`, on the current rayon pool.
+    /// parents and widen their parents' reach, see `Candidate::radius`) for a step of `dt`, on the
+    /// current rayon pool.
     pub fn update(&mut self, prims: &Primitives, bodies: usize, obstacles: &Obstacles, size: DVec2, dt: f64) {
-        let n = prims.len();
+        self.covers.clear();
+        self.covers.extend_from_slice(&prims.radius[..bodies]);
+        for b in bodies..prims.len() {
+            let p = prims.bulge_of[b] as usize;
+            self.covers[p] = self.covers[p].max((prims.pos[b] - prims.pos[p]).length() + prims.radius[b]);
+        }
         let (mut r_max, mut v_max) = (0.0f64, 0.0f64);
         self.norms.clear();
-        for k in 0..n {
+        for k in 0..bodies {
             let norm = prims.vel[k].length();
-            r_max = r_max.max(prims.radius[k]);
+            r_max = r_max.max(self.covers[k]);
             v_max = v_max.max(norm);
             self.norms.push(norm);
         }
@@ -72,11 +91,11 @@ impl ClosingSpeeds {
         // of the largest reach visited about 2.9 times the candidates within it, 1.6 to 2 now
         let cell = (r_max + v_max * dt).max(1.0);
         let margin = DVec2::splat(r_max);
-        self.grid.rebuild(&prims.pos, -margin, size + margin, cell);
+        self.grid.rebuild(&prims.pos[..bodies], -margin, size + margin, cell);
         self.cells.clear();
         self.cells.extend(self.grid.items().iter().map(|&j| {
             let j = j as usize;
-            Candidate { pos: prims.pos[j], vel: prims.vel[j], radius: prims.radius[j], norm: self.norms[j], index: j }
+            Candidate { pos: prims.pos[j], vel: prims.vel[j], radius: self.covers[j], norm: self.norms[j], index: j }
         }));
         self.speed.resize(bodies, 0.0);
         self.approach.resize(bodies, 0.0);
@@ -158,5 +177,28 @@ mod tests {
         q.pos[1].x = 440.0;
         c.update(&q, 2, &Obstacles::default(), DVec2::splat(4000.0), 1.0 / 60.0);
         assert_eq!(c.approach, vec![0.0, 0.0]);
+    }
+
+    #[test]
+    fn a_bulge_widens_its_parents_reach() {
+        // two blobs 165 apart, out of each other's reach (80 + 80 and 10 units/s for a 60th of a
+        // second), closing at 10 units/s
+        let mut p = Primitives::default();
+        p.push(blob(500.0, 500.0, 0.0, 0.0));
+        p.push(Primitive { id: 1, object: 1, ..blob(665.0, 500.0, -10.0, 0.0) });
+        let mut c = ClosingSpeeds::default();
+        c.update(&p, 2, &Obstacles::default(), DVec2::splat(2000.0), 1.0 / 60.0);
+        assert_eq!((c.speed.clone(), c.approach.clone()), (vec![0.0, 0.0], vec![0.0, 0.0]));
+        // a bulge of the first, 30 units toward the second with a radius of 60, reaches 90 from
+        // the first's centre, past the second's seeds' nearest (85): the second closes at 10,
+        // along the line between the centres. The first's seeds (within 80 of its centre) are
+        // still out of the second's reach; the bulge itself gets no speed
+        p.push(Primitive { id: crate::volume::BULGE_ID_BASE, mass: 0.0, radius: 60.0, bulge_of: 0, ..blob(530.0, 500.0, 0.0, 0.0) });
+        c.update(&p, 2, &Obstacles::default(), DVec2::splat(2000.0), 1.0 / 60.0);
+        assert_eq!((c.speed.clone(), c.approach.clone()), (vec![0.0, 10.0], vec![0.0, 10.0]));
+        // one within the first's disc (30 + 40 from its centre) widens nothing
+        p.radius[2] = 40.0;
+        c.update(&p, 2, &Obstacles::default(), DVec2::splat(2000.0), 1.0 / 60.0);
+        assert_eq!(c.speed, vec![0.0, 0.0]);
     }
 }

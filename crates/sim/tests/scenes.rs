@@ -233,7 +233,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0xcc5d8fe44ef5a04f;
+const RAIN_250_PINNED: u64 = 0x865cbc181ab15307;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {

@@ -43,8 +43,8 @@ pub struct ContactPiece {
     pub compression: f64,
     /// `s`: growth of `-c` per unit of approach along `-N`.
     pub slope: f64,
-    /// The pressing object's members in the primitive's `shares`: `(j, F_j)` over the members
-    /// whose disc holds the seed.
+    /// The pressing object's members in the primitive's `shares`: `(j, F_j)` over its bodies
+    /// whose disc, or one of whose bulges', holds the seed.
     pub shares: (u32, u32),
     /// `F_B` at the seed (the sum of the shares' fields).
     pub field: f64,
@@ -70,7 +70,8 @@ impl ContactPiece {
 #[derive(Clone, Debug, Default)]
 pub struct Pieces {
     pub pieces: Vec<ContactPiece>,
-    /// `(j, F_j(seed))` of every piece's pressing members, piece after piece.
+    /// `(j, F_j(seed))` of every piece's pressing bodies (`F_j` their fields and their bulges'
+    /// summed, see `push_object`), piece after piece.
     pub shares: Vec<(u32, f64)>,
     /// The primitive's centre at the migration, `x_i0`.
     pub at: DVec2,
@@ -112,11 +113,23 @@ impl Pieces {
     }
 
     /// Records a piece against object `object` whose members in reach of the seed are `members`
-    /// (`(j, F_j)`, `F_j > 0` or not), with `F_B = field`.
+    /// (`(j, F_j)`, `F_j > 0` or not), with `F_B = field`. A bulge's field is its parent's share:
+    /// it moves with its parent at its parent's velocity and its reaction acts on its parent, so
+    /// the piece keeps one share per body, `(body, sum of F_j over it and its bulges)`, which
+    /// the forces, the pressing centre and velocity and the implicit solve read as they would
+    /// the terms apart. (Until session 32 each bulge was a share of its own: in a resting
+    /// `funnel-36-high`, where each blob carries about five bulges, a piece held about twice
+    /// as many.)
     #[allow(clippy::too_many_arguments)]
     pub fn push_object(&mut self, prims: &Primitives, object: u32, normal: DVec2, arc: f64, compression: f64, slope: f64, field: f64, members: impl Iterator<Item = (u32, f64)>) {
         let start = self.shares.len() as u32;
-        self.shares.extend(members);
+        for (j, fj) in members {
+            let body = prims.body_of(j as usize) as u32;
+            match self.shares[start as usize..].iter_mut().find(|(k, _)| *k == body) {
+                Some(share) => share.1 += fj,
+                None => self.shares.push((body, fj)),
+            }
+        }
         let mut p = ContactPiece { with: Touching::Object(object), normal, arc, compression, slope, shares: (start, self.shares.len() as u32), field, centre: DVec2::ZERO, force: DVec2::ZERO, kappa: 0.0, delta: 0.0 };
         p.centre = self.pressing_centre(prims, &p);
         self.pieces.push(p);
@@ -124,8 +137,8 @@ impl Pieces {
 
     /// Evaluates every piece of primitive `i` where the primitives are now: returns the sum of
     /// the reactions on `i` and pushes the equal and opposite ones, shared among each pressing
-    /// object's members in proportion to their field at the seed, onto `reactions` (on the
-    /// members' bodies: a bulge's reaction acts on its parent, which carries it). Right after
+    /// object's bodies in proportion to their field at the seed (with their bulges'), onto
+    /// `reactions`. Right after
     /// the pieces were recorded the pressing centres are where they were (`fresh`), and only the
     /// members' velocities are summed.
     pub fn evaluate(&mut self, prims: &Primitives, i: usize, stiffness: f64, damping: f64, reactions: &mut Vec<(u32, DVec2)>) -> DVec2 {
@@ -152,7 +165,7 @@ impl Pieces {
             if let Touching::Object(_) = p.with {
                 for &(j, fj) in self.members(&p) {
                     if fj > 0.0 {
-                        reactions.push((prims.body_of(j as usize) as u32, -force * (fj / p.field)));
+                        reactions.push((j, -force * (fj / p.field)));
                     }
                 }
             }

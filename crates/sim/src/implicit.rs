@@ -99,7 +99,7 @@ impl Couplings {
             return;
         }
         let start = self.members.len();
-        // a member may come more than once (a bulge stands for its parent): one entry each
+        // a member may come more than once: one entry each
         for (j, s) in members {
             match self.members[start..].iter_mut().find(|(k, _)| *k == j) {
                 Some(entry) => entry.1 += s,

@@ -975,16 +975,16 @@ impl World {
     }
 
     /// The contact pieces' couplings for the implicit solve, primitive after primitive (their
-    /// stiffness and damping as `contact_forces` left them; members that are bulges stand for
-    /// their parents, which carry them). Made in tasks (`in_tasks`), one buffer each, appended in
+    /// stiffness and damping as `contact_forces` left them; their members are bodies, each with
+    /// its bulges' share, see `Pieces::push_object`). Made in tasks (`in_tasks`), one buffer each, appended in
     /// order: the couplings of one primitive after another, whatever the thread count.
     fn couple_pieces(&mut self, couplings: &mut Couplings) {
-        let (prims, outs) = (&self.prims, &self.outs);
+        let outs = &self.outs;
         let made = in_tasks(&self.pool, self.threads, self.bodies, &mut self.coupling_tasks, |range, buffer| {
             buffer.clear();
             for i in range {
                 for p in &outs[i].contacts.pieces {
-                    let members = outs[i].contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (prims.body_of(j as usize) as u32, fj / p.field));
+                    let members = outs[i].contacts.members(p).iter().filter(|&&(_, fj)| fj > 0.0).map(|&(j, fj)| (j, fj / p.field));
                     let members = if let Touching::Object(_) = p.with { Some(members) } else { None };
                     buffer.push(i, p.normal, p.kappa, p.delta, members.into_iter().flatten());
                 }

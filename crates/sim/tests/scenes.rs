@@ -233,7 +233,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x865cbc181ab15307;
+const RAIN_250_PINNED: u64 = 0x26df3cc88678259c;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -311,9 +311,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x84bd4cf569e0bed0),
-    ("funnel-36-high", VolumeMode::Paper, 0xcba5c809f62bc9ef),
-    ("clay", VolumeMode::Controlled, 0xf3621b072d61c0c4),
+    ("funnel-36-high", VolumeMode::Controlled, 0xedd300981002943f),
+    ("funnel-36-high", VolumeMode::Paper, 0x4ca408a059c6c6d3),
+    ("clay", VolumeMode::Controlled, 0x558ebb8757a9c744),
 ];
 
 const PINNED: &[(&str, u64)] = &[

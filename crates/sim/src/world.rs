@@ -234,8 +234,6 @@ pub struct World {
     pub(crate) id_scratch: IdScratch,
     /// `rebuild_objects`' order of primitives.
     pub(crate) object_order: Vec<u64>,
-    /// Contact pieces of the last substep by (object, what it touches, piece), for the frame.
-    pub(crate) contact_scratch: Vec<(u32, Touching, u32, DVec2, f64)>,
     pub(crate) area_scratch: Boundaries,
     /// `couple_pieces`' buffers, one a task.
     pub(crate) coupling_tasks: Vec<Couplings>,
@@ -374,7 +372,6 @@ impl World {
             bulge_scratch: BulgeScratch::default(),
             id_scratch: IdScratch::default(),
             object_order: Vec::new(),
-            contact_scratch: Vec::new(),
             area_scratch: Boundaries::default(),
             area_tasks: Vec::new(),
             coupling_tasks: Vec::new(),
@@ -1058,31 +1055,37 @@ impl World {
         self.measure_object_areas();
         m.phase_ms.boundary += ms(t);
         // contacts of the last substep, per (object, what it touches): object by object (sorted
-        // by id, each with its bodies in index order), each object's pieces sorted by what they
-        // touch and then by the order they came in (unique keys). Until session 13 one sort of
-        // every piece by (object, touching, index) did this, 3.5% of a resting
-        // `funnel-36-high` step's instructions; the order, and so every sum, is the same.
-        let pieces = &mut self.contact_scratch;
-        pieces.clear();
+        // by id, each with its bodies in index order), each piece summed into its object's entry
+        // for what it touches in the order the pieces came in, and each object's entries sorted
+        // by what they touch (unique keys). Until session 13 one sort of every piece by (object,
+        // touching, index) did this, 3.5% of a resting `funnel-36-high` step's instructions, and
+        // until session 32 a sort of each object's pieces by (touching, index): the order, and so
+        // every sum, is the same. (A piece mostly touches what the piece before it touched: the
+        // last entry is tried first.)
+        self.contacts.clear();
         for o in &self.objects {
-            let first = pieces.len();
+            let first = self.contacts.len();
+            let mut last = first;
             for &i in &o.bodies {
                 for p in &self.outs[i as usize].contacts.pieces {
-                    pieces.push((o.id, p.with, (pieces.len() - first) as u32, p.force, p.compression));
+                    let same = |c: &Contact| c.with == p.with;
+                    let at = if self.contacts.get(last).is_some_and(same) { Some(last) } else { self.contacts[first..].iter().position(same).map(|k| first + k) };
+                    match at {
+                        Some(k) => {
+                            let c = &mut self.contacts[k];
+                            c.force += p.force;
+                            c.max_compression = c.max_compression.max(p.compression);
+                            c.seeds += 1;
+                            last = k;
+                        }
+                        None => {
+                            last = self.contacts.len();
+                            self.contacts.push(Contact { object: o.id, with: p.with, force: p.force, max_compression: 0.0f64.max(p.compression), seeds: 1 });
+                        }
+                    }
                 }
             }
-            pieces[first..].sort_unstable_by_key(|&(_, with, k, _, _)| (with, k));
-        }
-        self.contacts.clear();
-        for &(obj, with, _, force, compression) in pieces.iter() {
-            match self.contacts.last_mut() {
-                Some(c) if c.object == obj && c.with == with => {
-                    c.force += force;
-                    c.max_compression = c.max_compression.max(compression);
-                    c.seeds += 1;
-                }
-                _ => self.contacts.push(Contact { object: obj, with, force, max_compression: 0.0f64.max(compression), seeds: 1 }),
-            }
+            self.contacts[first..].sort_unstable_by_key(|c| c.with);
         }
         let objects = &self.objects;
         self.controllers.retain(|id| objects.binary_search_by_key(&id, |o| o.id).is_ok());

@@ -138,9 +138,8 @@ impl Pieces {
     /// Evaluates every piece of primitive `i` where the primitives are now: returns the sum of
     /// the reactions on `i` and pushes the equal and opposite ones, shared among each pressing
     /// object's bodies in proportion to their field at the seed (with their bulges'), onto
-    /// `reactions`. Right after
-    /// the pieces were recorded the pressing centres are where they were (`fresh`), and only the
-    /// members' velocities are summed.
+    /// `reactions`. Right after the pieces were recorded the pressing centres are where they were
+    /// (`fresh`), and only the members' velocities are summed.
     pub fn evaluate(&mut self, prims: &Primitives, i: usize, stiffness: f64, damping: f64, reactions: &mut Vec<(u32, DVec2)>) -> DVec2 {
         let (x, v) = (prims.pos[i], prims.vel[i]);
         let moved = x - self.at;

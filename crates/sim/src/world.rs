@@ -973,8 +973,9 @@ impl World {
 
     /// The contact pieces' couplings for the implicit solve, primitive after primitive (their
     /// stiffness and damping as `contact_forces` left them; their members are bodies, each with
-    /// its bulges' share, see `Pieces::push_object`). Made in tasks (`in_tasks`), one buffer each, appended in
-    /// order: the couplings of one primitive after another, whatever the thread count.
+    /// its bulges' share, see `Pieces::push_object`). Made in tasks (`in_tasks`), one buffer
+    /// each, appended in order: the couplings of one primitive after another, whatever the thread
+    /// count.
     fn couple_pieces(&mut self, couplings: &mut Couplings) {
         let outs = &self.outs;
         let made = in_tasks(&self.pool, self.threads, self.bodies, &mut self.coupling_tasks, |range, buffer| {

@@ -93,20 +93,16 @@ impl Couplings {
 
     /// Adds a coupling of body `i` along `normal` (the direction its force pushes `i`) with
     /// stiffness `kappa` and damping `delta` (each at least 0), against the group `members`
-    /// (`(j, s_j)`, empty for a wall). Nothing is added where both are zero.
+    /// (`(j, s_j)`, empty for a wall). Nothing is added where both are zero. A member that comes
+    /// more than once counts with the sum of its shares (`g` is linear in them); the contact
+    /// pieces give each pressing body once, with its bulges' fields in its share
+    /// (`Pieces::push_object`), and the core and cohesion give one member.
     pub fn push(&mut self, i: usize, normal: DVec2, kappa: f64, delta: f64, members: impl Iterator<Item = (u32, f64)>) {
         if kappa <= 0.0 && delta <= 0.0 {
             return;
         }
-        let start = self.members.len();
-        // a member may come more than once: one entry each
-        for (j, s) in members {
-            match self.members[start..].iter_mut().find(|(k, _)| *k == j) {
-                Some(entry) => entry.1 += s,
-                None => self.members.push((j, s)),
-            }
-        }
-        let start = start as u32;
+        let start = self.members.len() as u32;
+        self.members.extend(members);
         self.body.push(i as u32);
         self.normal.push(normal);
         self.kappa.push(kappa.max(0.0));

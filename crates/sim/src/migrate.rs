@@ -411,7 +411,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             Plan::Unreached => {
                 // none of its terms changed: it stays a root, with its classification and edge
                 if !seed.valid() {
-                    out.edges.push(seed.dominated_by);
+                    push_new(&mut out.edges, seed.dominated_by);
                 }
                 seed.evals = 0;
                 out.kept += 1;
@@ -449,7 +449,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         if valid {
             f |= flags::VALID;
         } else {
-            out.edges.push(s.dominant_j);
+            push_new(&mut out.edges, s.dominant_j);
         }
         let clamped = m.ending == Ending::AtHigh && hit.is_some();
         let c_obstacle = if clamped { (ISO - s.g).min(0.0) } else { 0.0 };
@@ -627,6 +627,16 @@ pub fn seed_tally(seeds: &[Seed]) -> (u32, bool, f64) {
     (squashed, finite, if valid { area } else { f64::NAN })
 }
 
+/// Appends `j` to `list` unless it is the last entry: a run of invalid seeds is mostly dominated
+/// by one primitive (and a run of pressed seeds fuses with one), so the edges and fusions sorted
+/// and deduplicated at the end of a pass are a few, not one a seed (the same set).
+#[inline]
+fn push_new(list: &mut Vec<u32>, j: u32) {
+    if list.last() != Some(&j) {
+        list.push(j);
+    }
+}
+
 /// Whether seed `s` has contact pieces (`seed_pieces`): valid, with a `c` that is not at least 0
 /// (squashed, or NaN for the guard to find).
 fn has_pieces(s: &Seed) -> bool {
@@ -665,7 +675,7 @@ fn seed_pieces(ctx: &Ctx, i: usize, seed: &Seed, u: DVec2, wall: Option<DVec2>, 
             if ctx.fusion {
                 let rule = ctx.blend.rule(prims.material[i], prims.material[b.strongest as usize]);
                 if rule.fusion_threshold().is_some_and(|th| cb > th) {
-                    out.fuse.push(b.strongest);
+                    push_new(&mut out.fuse, b.strongest);
                 }
             }
         });

@@ -78,14 +78,22 @@ pub struct Pieces {
     /// Whether no primitive has moved since the pieces were recorded (from `clear` to the first
     /// `evaluate`): every pressing centre is then where it was recorded, and `evaluate` skips it.
     fresh: bool,
+    /// Whether the pieces may be evaluated again after the primitives move, before the next
+    /// migration records new ones (the experimental `solver.reuse_surface`): only then does each
+    /// piece keep its pressing centre (`ContactPiece::centre`), which every evaluation but the
+    /// first reads. Otherwise every evaluation is a first one.
+    carry: bool,
 }
 
 impl Pieces {
-    pub fn clear(&mut self, at: DVec2) {
+    /// Forgets the pieces before a migration records new ones at centre `at`, to be evaluated
+    /// again after the primitives move only if `carry` (see `Pieces::carry`).
+    pub fn clear(&mut self, at: DVec2, carry: bool) {
         self.pieces.clear();
         self.shares.clear();
         self.at = at;
         self.fresh = true;
+        self.carry = carry;
     }
 
     /// The members of a piece, `(j, F_j)`.
@@ -131,7 +139,9 @@ impl Pieces {
             }
         }
         let mut p = ContactPiece { with: Touching::Object(object), normal, arc, compression, slope, shares: (start, self.shares.len() as u32), field, centre: DVec2::ZERO, force: DVec2::ZERO, kappa: 0.0, delta: 0.0 };
-        p.centre = self.pressing_centre(prims, &p);
+        if self.carry {
+            p.centre = self.pressing_centre(prims, &p);
+        }
         self.pieces.push(p);
     }
 
@@ -143,7 +153,8 @@ impl Pieces {
     pub fn evaluate(&mut self, prims: &Primitives, i: usize, stiffness: f64, damping: f64, reactions: &mut Vec<(u32, DVec2)>) -> DVec2 {
         let (x, v) = (prims.pos[i], prims.vel[i]);
         let moved = x - self.at;
-        let fresh = std::mem::replace(&mut self.fresh, false);
+        // without `carry` the pieces are evaluated once between migrations: as just recorded
+        let fresh = std::mem::replace(&mut self.fresh, false) || !self.carry;
         let mut total = DVec2::ZERO;
         for k in 0..self.pieces.len() {
             let p = self.pieces[k];
@@ -190,7 +201,7 @@ mod tests {
     fn a_piece_grows_as_the_surfaces_approach_and_lets_go_when_they_part() {
         let mut prims = two();
         let mut pieces = Pieces::default();
-        pieces.clear(prims.pos[0]);
+        pieces.clear(prims.pos[0], true);
         // primitive 1 presses 0 from +x: the reaction pushes 0 toward -x
         pieces.push_object(&prims, 1, -DVec2::X, 2.0, 0.1, 0.5 * 0.02, 0.6, [(1u32, 0.6)].into_iter());
         let mut reactions = Vec::new();
@@ -224,10 +235,29 @@ mod tests {
     }
 
     #[test]
+    fn pieces_not_carried_keep_no_pressing_centre() {
+        let prims = two();
+        let mut pieces = Pieces::default();
+        let push = |pieces: &mut Pieces| pieces.push_object(&prims, 1, -DVec2::X, 2.0, 0.1, 0.5 * 0.02, 0.6, [(1u32, 0.6)].into_iter());
+        pieces.clear(prims.pos[0], true);
+        push(&mut pieces);
+        assert_eq!(pieces.pieces[0].centre, prims.pos[1], "carried: the pressing body's centre");
+        pieces.clear(prims.pos[0], false);
+        push(&mut pieces);
+        assert_eq!(pieces.pieces[0].centre, DVec2::ZERO, "not carried: none kept");
+        // evaluated twice between migrations (which a world that does not carry them never
+        // does), both read the pieces as just recorded: eq. [6] itself
+        let mut reactions = Vec::new();
+        let f0 = pieces.evaluate(&prims, 0, 2000.0, 0.0, &mut reactions);
+        assert_eq!(f0, DVec2::new(-2.0 * 0.1 * 2000.0, 0.0));
+        assert_eq!(pieces.evaluate(&prims, 0, 2000.0, 0.0, &mut reactions), f0);
+    }
+
+    #[test]
     fn an_obstacle_piece_follows_the_primitive_alone() {
         let mut prims = two();
         let mut pieces = Pieces::default();
-        pieces.clear(prims.pos[0]);
+        pieces.clear(prims.pos[0], true);
         pieces.pieces.push(ContactPiece::obstacle(DVec2::Y, 1.0, 0.05, 0.02));
         let mut reactions = Vec::new();
         prims.pos[0].y -= 1.0; // one unit further into the wall below

@@ -114,6 +114,9 @@ pub struct Ctx<'a> {
     /// has put every seed where the step keeps it: each of those passes used to make them, and
     /// only the last one's were read (session 13).
     pub pieces: bool,
+    /// Whether the contact pieces may be evaluated again after the primitives move
+    /// (`solver.reuse_surface`, see `contact::Pieces::clear`).
+    pub carry_pieces: bool,
     /// The body primitives' count: primitive `j >= bodies` is bulge `j - bodies`.
     pub bodies: usize,
     /// Per bulge, whether the bulge update placed it or changed its strength since the seeds
@@ -297,7 +300,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     let prims = ctx.prims;
     out.edges.clear();
     out.fuse.clear();
-    out.contacts.clear(prims.pos[i]);
+    out.contacts.clear(prims.pos[i], ctx.carry_pieces);
     out.load = 0.0;
     out.evals = 0;
     out.max_evals = 0;
@@ -688,7 +691,7 @@ fn seed_pieces(ctx: &Ctx, i: usize, seed: &Seed, u: DVec2, wall: Option<DVec2>, 
 pub fn contact_output(ctx: &Ctx, i: usize, seeds: &[Seed], out: &mut PrimOut, sectors: &mut Sectors) {
     let prims = ctx.prims;
     let (x, r) = (prims.pos[i], prims.radius[i]);
-    out.contacts.clear(x);
+    out.contacts.clear(x, ctx.carry_pieces);
     out.fuse.clear();
     out.pieces_due = false;
     // no squashed seed, no piece: its lists would be built for nothing

@@ -783,6 +783,7 @@ impl World {
             fusion: self.fusion_possible,
             reuse: reuse && self.solver.keep_rigid_roots,
             pieces,
+            carry_pieces: self.solver.reuse_surface,
             bodies: self.bodies,
             changed: if matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }) { &self.bulge_changed } else { &[] },
             gains: self.fade_controlled > 0.0 && matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }),

@@ -48,7 +48,8 @@ pub struct ContactPiece {
     pub shares: (u32, u32),
     /// `F_B` at the seed (the sum of the shares' fields).
     pub field: f64,
-    /// `x_B0`, the members' field-weighted centre at the migration.
+    /// `x_B0`, the members' field-weighted centre at the migration, where the pieces are carried
+    /// (`Pieces::carry`; zero elsewhere, where no evaluation reads it).
     pub centre: DVec2,
     /// The reaction on the seed's primitive, as last evaluated.
     pub force: DVec2,

@@ -13,18 +13,23 @@ use glam::DVec2;
 use crate::field::SeedSample;
 use crate::sector::Near;
 
-/// `[seed_sample(near, p[0], u[0]), seed_sample(near, p[1], u[1])]` (with the gain terms when
-/// `GAINS`, as `seed_sample_gains`), to the bit.
+/// `seed_sample(near, p[k], u[k])` (with the gain terms when `GAINS`, as `seed_sample_gains`),
+/// to the bit, into `out[k]` for each `k < out.len()` (at most 2): the lanes write where the
+/// caller keeps the samples (returned by value, the samples were copied there once more: 0.9% of
+/// the landing `rain-1000`'s instructions). The points past `out.len()` are evaluated and
+/// dropped.
 #[inline]
-pub fn seed_sample_pair<const GAINS: bool>(near: &[Near], p: [DVec2; 2], u: [DVec2; 2]) -> [(f64, f64, SeedSample); 2] {
+pub fn seed_sample_pair<const GAINS: bool>(near: &[Near], p: [DVec2; 2], u: [DVec2; 2], out: &mut [(f64, f64, SeedSample)]) {
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: SSE2 is part of x86-64 itself
-        unsafe { sse2::lanes::<GAINS>(near, p, u) }
+        unsafe { sse2::lanes::<GAINS>(near, p, u, out) }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        std::array::from_fn(|k| one::<GAINS>(near, p[k], u[k]))
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = one::<GAINS>(near, p[k], u[k]);
+        }
     }
 }
 
@@ -49,19 +54,21 @@ pub fn quads() -> bool {
     has_features!("avx")
 }
 
-/// `seed_sample_pair` at four points, to the bit: in the four lanes of AVX where `quads()`
-/// (its caller passes it), else as two pairs.
+/// `seed_sample_pair` at four points (`out.len()` at most 4), to the bit: in the four lanes of
+/// AVX where `quads()` (its caller passes it), else as two pairs.
 #[inline]
-pub fn seed_sample_quad<const GAINS: bool>(near: &[Near], p: [DVec2; 4], u: [DVec2; 4], quads: bool) -> [(f64, f64, SeedSample); 4] {
+pub fn seed_sample_quad<const GAINS: bool>(near: &[Near], p: [DVec2; 4], u: [DVec2; 4], quads: bool, out: &mut [(f64, f64, SeedSample)]) {
     #[cfg(target_arch = "x86_64")]
     if quads {
         // SAFETY: the caller found AVX (`quads`)
-        return unsafe { avx::lanes::<GAINS>(near, p, u) };
+        return unsafe { avx::lanes::<GAINS>(near, p, u, out) };
     }
     let _ = quads;
-    let [a, b] = seed_sample_pair::<GAINS>(near, [p[0], p[1]], [u[0], u[1]]);
-    let [c, d] = seed_sample_pair::<GAINS>(near, [p[2], p[3]], [u[2], u[3]]);
-    [a, b, c, d]
+    let (a, b) = out.split_at_mut(out.len().min(2));
+    seed_sample_pair::<GAINS>(near, [p[0], p[1]], [u[0], u[1]], a);
+    if !b.is_empty() {
+        seed_sample_pair::<GAINS>(near, [p[2], p[3]], [u[2], u[3]], b);
+    }
 }
 
 /// Whether `seed_sample_oct` evaluates its eight points in one pass over the list (AVX-512 F
@@ -70,20 +77,22 @@ pub fn octs() -> bool {
     has_features!("avx512f", "avx512dq")
 }
 
-/// `seed_sample_quad` at eight points, to the bit: in the eight lanes of AVX-512 where `octs()`
-/// (its caller passes it), else as two quads.
+/// `seed_sample_quad` at eight points (`out.len()` at most 8), to the bit: in the eight lanes of
+/// AVX-512 where `octs()` (its caller passes it), else as two quads.
 #[inline]
-pub fn seed_sample_oct<const GAINS: bool>(near: &[Near], p: [DVec2; 8], u: [DVec2; 8], octs: bool) -> [(f64, f64, SeedSample); 8] {
+pub fn seed_sample_oct<const GAINS: bool>(near: &[Near], p: [DVec2; 8], u: [DVec2; 8], octs: bool, out: &mut [(f64, f64, SeedSample)]) {
     #[cfg(target_arch = "x86_64")]
     if octs {
         // SAFETY: the caller found AVX-512 F and DQ (`octs`)
-        return unsafe { avx512::lanes::<GAINS>(near, p, u) };
+        return unsafe { avx512::lanes::<GAINS>(near, p, u, out) };
     }
     let _ = octs;
     let wide = quads();
-    let a = seed_sample_quad::<GAINS>(near, [p[0], p[1], p[2], p[3]], [u[0], u[1], u[2], u[3]], wide);
-    let b = seed_sample_quad::<GAINS>(near, [p[4], p[5], p[6], p[7]], [u[4], u[5], u[6], u[7]], wide);
-    std::array::from_fn(|k| if k < 4 { a[k] } else { b[k - 4] })
+    let (a, b) = out.split_at_mut(out.len().min(4));
+    seed_sample_quad::<GAINS>(near, [p[0], p[1], p[2], p[3]], [u[0], u[1], u[2], u[3]], wide, a);
+    if !b.is_empty() {
+        seed_sample_quad::<GAINS>(near, [p[4], p[5], p[6], p[7]], [u[4], u[5], u[6], u[7]], wide, b);
+    }
 }
 
 #[cfg(not(target_arch = "x86_64"))]
@@ -129,7 +138,7 @@ macro_rules! lane_evaluation {
 
         #[inline]
         #[target_feature(enable = $feature)]
-        pub(super) fn lanes<const GAINS: bool>(near: &[Near], p: [DVec2; $w], u: [DVec2; $w]) -> [(f64, f64, SeedSample); $w] {
+        pub(super) fn lanes<const GAINS: bool>(near: &[Near], p: [DVec2; $w], u: [DVec2; $w], out: &mut [(f64, f64, SeedSample)]) {
             let z = zero();
             let iso = splat(ISO);
             let (px, py, ux, uy) = (load(p.map(|p| p.x)), load(p.map(|p| p.y)), load(u.map(|u| u.x)), load(u.map(|u| u.y)));
@@ -205,15 +214,15 @@ macro_rules! lane_evaluation {
             let slope = store(add(own_d, c_d));
             let (g, c, h) = (store(g), store(c_sum), store(sub(g, iso)));
             let (own_b, best_b) = (store(own_b), store(best_b));
-            std::array::from_fn(|k| {
+            for (k, o) in out.iter_mut().enumerate() {
                 let mut s = s[k];
                 s.g = g[k];
                 s.contraction = c[k];
                 if GAINS {
                     s.gains = GainTerms { slope: slope[k], own: own_b[k], other: best_b[k], other_object: best_obj[k] };
                 }
-                (h[k], slope[k], s)
-            })
+                *o = (h[k], slope[k], s);
+            }
         }
     };
 }
@@ -372,12 +381,32 @@ mod tests {
             let u: [DVec2; 8] = std::array::from_fn(|k| DVec2::from_angle(points[k].2));
             // (without and with gain terms) per width: the pair, the quads, the octs
             let (p4, u4) = ([p[0], p[1], p[2], p[3]], [u[0], u[1], u[2], u[3]]);
-            let mut lanes = vec![(seed_sample_pair::<false>(&near, [p[0], p[1]], [u[0], u[1]]).to_vec(), seed_sample_pair::<true>(&near, [p[0], p[1]], [u[0], u[1]]).to_vec())];
-            for wide in [quads(), false] {
-                lanes.push((seed_sample_quad::<false>(&near, p4, u4, wide).to_vec(), seed_sample_quad::<true>(&near, p4, u4, wide).to_vec()));
-            }
-            for wide in [octs(), false] {
-                lanes.push((seed_sample_oct::<false>(&near, p, u, wide).to_vec(), seed_sample_oct::<true>(&near, p, u, wide).to_vec()));
+            // each width into every length of `out` it takes, each into fresh samples
+            let mut lanes = Vec::new();
+            for m in 1..=8 {
+                let mut run = |eval: &dyn Fn(&mut [(f64, f64, SeedSample)], &mut [(f64, f64, SeedSample)])| {
+                    let (mut plain, mut gains) = (vec![Default::default(); m], vec![Default::default(); m]);
+                    eval(&mut plain, &mut gains);
+                    lanes.push((plain, gains));
+                };
+                if m <= 2 {
+                    run(&|a, b| {
+                        seed_sample_pair::<false>(&near, [p[0], p[1]], [u[0], u[1]], a);
+                        seed_sample_pair::<true>(&near, [p[0], p[1]], [u[0], u[1]], b);
+                    });
+                }
+                for wide in [quads(), false].into_iter().filter(|_| m <= 4) {
+                    run(&|a, b| {
+                        seed_sample_quad::<false>(&near, p4, u4, wide, a);
+                        seed_sample_quad::<true>(&near, p4, u4, wide, b);
+                    });
+                }
+                for wide in [octs(), false] {
+                    run(&|a, b| {
+                        seed_sample_oct::<false>(&near, p, u, wide, a);
+                        seed_sample_oct::<true>(&near, p, u, wide, b);
+                    });
+                }
             }
             for (plain, gains) in &lanes {
                 for k in 0..plain.len() {
@@ -392,7 +421,8 @@ mod tests {
     fn both_points_on_one_term_and_one_past_its_reach() {
         let near = list(&[(0.0, 0.0, 50.0, 1.0, 0, false), (30.0, 0.0, 20.0, 2.0, 4, true)]);
         let (p, u) = ([DVec2::new(25.0, 0.0), DVec2::new(-49.0, 0.0)], [DVec2::X, DVec2::NEG_X]);
-        let pair = seed_sample_pair::<true>(&near, p, u);
+        let mut pair = [Default::default(); 2];
+        seed_sample_pair::<true>(&near, p, u, &mut pair);
         for k in 0..2 {
             assert_eq!(bits(&pair[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
         }
@@ -401,14 +431,16 @@ mod tests {
         // and in a quad, with a point at the disc's edge (d2 = R^2 exactly, skipped) and a NaN
         let p = [p[0], p[1], DVec2::new(10.0, 0.0), DVec2::new(f64::NAN, 0.0)];
         let u = [u[0], u[1], DVec2::Y, DVec2::Y];
-        let quad = seed_sample_quad::<true>(&near, p, u, quads());
+        let mut quad = [Default::default(); 4];
+        seed_sample_quad::<true>(&near, p, u, quads(), &mut quad);
         for k in 0..4 {
             assert_eq!(bits(&quad[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
         }
         // and in an oct, with an infinite point and one at the first term's centre
         let p = [p[0], p[1], p[2], p[3], DVec2::new(f64::INFINITY, 0.0), DVec2::ZERO, DVec2::new(0.0, 50.0), DVec2::new(31.0, 0.5)];
         let u = [u[0], u[1], u[2], u[3], DVec2::X, DVec2::Y, DVec2::NEG_Y, DVec2::X];
-        let oct = seed_sample_oct::<true>(&near, p, u, octs());
+        let mut oct = [Default::default(); 8];
+        seed_sample_oct::<true>(&near, p, u, octs(), &mut oct);
         for k in 0..8 {
             assert_eq!(bits(&oct[k]), bits(&seed_sample_gains(&near, p[k], u[k])));
         }

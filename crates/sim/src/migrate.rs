@@ -585,18 +585,31 @@ fn evaluate_points(axes: &[DVec2], gains: bool, x: DVec2, sectors: &Sectors, poi
         match m {
             5..=8 => {
                 let (p, v) = (std::array::from_fn(point), std::array::from_fn(axis));
-                let samples = if gains { seed_sample_oct::<true>(list, p, v, true) } else { seed_sample_oct::<false>(list, p, v, true) };
-                out[j..j + m].copy_from_slice(&samples[..m]);
+                let out = &mut out[j..j + m];
+                if gains {
+                    seed_sample_oct::<true>(list, p, v, true, out)
+                } else {
+                    seed_sample_oct::<false>(list, p, v, true, out)
+                }
             }
             3 | 4 if wide => {
                 let (p, v) = (std::array::from_fn(point), std::array::from_fn(axis));
-                let samples = if gains { seed_sample_quad::<true>(list, p, v, true) } else { seed_sample_quad::<false>(list, p, v, true) };
-                out[j..j + m].copy_from_slice(&samples[..m]);
+                let out = &mut out[j..j + m];
+                if gains {
+                    seed_sample_quad::<true>(list, p, v, true, out)
+                } else {
+                    seed_sample_quad::<false>(list, p, v, true, out)
+                }
             }
             // (without quads the run stops at two)
             2 => {
                 let (p, v) = ([point(0), point(1)], [axis(0), axis(1)]);
-                [out[j], out[j + 1]] = if gains { seed_sample_pair::<true>(list, p, v) } else { seed_sample_pair::<false>(list, p, v) };
+                let out = &mut out[j..j + 2];
+                if gains {
+                    seed_sample_pair::<true>(list, p, v, out)
+                } else {
+                    seed_sample_pair::<false>(list, p, v, out)
+                }
             }
             _ => out[j] = if gains { seed_sample_gains(list, point(0), axis(0)) } else { seed_sample(list, point(0), axis(0)) },
         }

@@ -527,11 +527,12 @@ fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[P
     next.clear();
     for (&(k, _), &first) in asked.iter().zip(samples.iter()) {
         let Plan::Migrates { t_hi, start } = plan[k as usize] else { unreachable!("only migrating seeds are asked") };
-        let mut s = Search::new(start, t_hi, first);
+        // (built in its slot: built apart and moved there, each search was copied once more)
+        let s = &mut search[k as usize];
+        *s = Search::new(start, t_hi, first);
         if let Some(t) = s.next(&rule) {
             next.push((k, t));
         }
-        search[k as usize] = s;
     }
     while !next.is_empty() {
         std::mem::swap(asked, next);

@@ -15,9 +15,9 @@ use crate::sector::Near;
 
 /// `seed_sample(near, p[k], u[k])` (with the gain terms when `GAINS`, as `seed_sample_gains`),
 /// to the bit, into `out[k]` for each `k < out.len()` (at most 2): the lanes write where the
-/// caller keeps the samples (returned by value, the samples were copied there once more: 0.9% of
-/// the landing `rain-1000`'s instructions). The points past `out.len()` are evaluated and
-/// dropped.
+/// caller keeps the samples. (Returned by value until session 34, each width's samples were
+/// copied in the lanes' return and again by the caller: 3.3% of the instructions of 3 landing
+/// steps of `rain-1000`.) The points past `out.len()` are evaluated and dropped.
 #[inline]
 pub fn seed_sample_pair<const GAINS: bool>(near: &[Near], p: [DVec2; 2], u: [DVec2; 2], out: &mut [(f64, f64, SeedSample)]) {
     #[cfg(target_arch = "x86_64")]

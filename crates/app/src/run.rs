@@ -57,7 +57,7 @@ struct Summary {
     state_hash: String,
 }
 
-const CSV_HEADER: &str = "step,substeps,step_ms,neighbours_ms,migrate_ms,forces_ms,cohesion_ms,influence_ms,integrate_ms,boundary_ms,volume_ms,field_evals,evals_per_seed_mean,evals_per_seed_max,objects,contacts,squashed_seeds,fusions,splits,kinetic_energy,area_total,bulges,area_error_max,seeds_kept,neighbour_rebuilds,bound_stiffness,bound_damping,bound_cfl,solve_iterations,bulges_held,update_ms,update_evals,new_bulge_evals,correction_evals,correction_passes";
+const CSV_HEADER: &str = "step,substeps,step_ms,neighbours_ms,migrate_ms,forces_ms,cohesion_ms,influence_ms,integrate_ms,boundary_ms,volume_ms,field_evals,evals_per_seed_mean,evals_per_seed_max,objects,contacts,squashed_seeds,fusions,splits,kinetic_energy,area_total,bulges,area_error_max,seeds_kept,neighbour_rebuilds,bound_stiffness,bound_damping,bound_cfl,solve_iterations,bulges_held,update_ms,update_evals,new_bulge_evals,correction_evals,correction_passes,held_bodies";
 
 pub fn run(args: &RunArgs) -> Result<()> {
     for (flag, p) in [("--export-state", &args.export_state), ("--metrics", &args.metrics)] {
@@ -115,11 +115,11 @@ pub fn run(args: &RunArgs) -> Result<()> {
             let ph = m.phase_ms;
             writeln!(
                 w,
-                "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{},{},{},{},{},{},{:.6e},{:.6},{},{:.6},{},{},{},{},{},{},{},{:.4},{},{},{},{}",
+                "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{},{},{},{},{},{},{:.6e},{:.6},{},{:.6},{},{},{},{},{},{},{},{:.4},{},{},{},{},{}",
                 m.step, m.substeps, m.step_ms, ph.neighbours, ph.migrate, ph.forces, ph.cohesion, ph.influence, ph.integrate, ph.boundary, ph.volume,
                 m.field_evals, m.evals_per_seed_mean, m.evals_per_seed_max, m.objects, m.contacts, m.squashed_seeds, m.fusions, m.splits,
                 m.kinetic_energy, area, m.bulges, m.area_error_max, m.seeds_kept, m.neighbour_rebuilds, m.bounds.stiffness, m.bounds.damping, m.bounds.cfl, m.solve_iterations, m.bulges_held as u8,
-                ph.update, m.update_evals, m.new_bulge_evals, m.correction_evals, m.correction_passes
+                ph.update, m.update_evals, m.new_bulge_evals, m.correction_evals, m.correction_passes, m.held_bodies
             )
             .with_context(|| format!("{}: cannot write the metrics file", p.display()))?;
         }

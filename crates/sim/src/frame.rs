@@ -108,6 +108,10 @@ pub struct StepMetrics {
     /// Whether the step held its bulges instead of running the bulge update (see
     /// `World::hold_bulges`).
     pub bulges_held: bool,
+    /// The body primitives whose objects kept the last update's bulges (see
+    /// `World::hold_bulges`): every one in a held step, some where only the other objects took
+    /// the bulge update.
+    pub held_bodies: u32,
 }
 
 /// The substep counts of the bounds `World` takes the largest of (capped by

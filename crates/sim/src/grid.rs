@@ -4,6 +4,8 @@
 use glam::DVec2;
 use rayon::prelude::*;
 
+use crate::state::NONE;
+
 /// Primitives bucketed into square cells of side `cell` (at least the largest interaction
 /// distance `R_i + R_j`, so a 3 x 3 block of cells holds every neighbour).
 #[derive(Clone, Debug, Default)]
@@ -296,6 +298,40 @@ impl Neighbours {
         self.skin = skin;
     }
 
+    /// Drops from the lists the primitives that `map` sends to `NONE` and numbers the others
+    /// `map[j]`, an order-keeping renumbering of the primitives after the first `owners` (the
+    /// bulges, as `Primitives::retain_bulges` keeps some of them): the lists stay sorted by
+    /// (object, index) and hold every pair within reach that they held, so they stay valid for
+    /// the primitives kept, for a pass over the lists where a rebuild searches the grid.
+    pub fn retain(&mut self, map: &[u32]) {
+        let (mut w, mut begin) = (0, 0);
+        for i in 0..self.built_owners {
+            let end = self.start[i + 1] as usize;
+            for k in begin..end {
+                let j = map[self.list[k] as usize];
+                if j != NONE {
+                    self.list[w] = j;
+                    w += 1;
+                }
+            }
+            begin = end;
+            self.start[i + 1] = w as u32;
+        }
+        self.list.truncate(w);
+        let mut kept = 0;
+        for (j, &to) in map.iter().enumerate().take(self.built_pos.len()) {
+            if to != NONE {
+                self.built_pos[kept] = self.built_pos[j];
+                self.built_radius[kept] = self.built_radius[j];
+                self.built_object[kept] = self.built_object[j];
+                kept += 1;
+            }
+        }
+        self.built_pos.truncate(kept);
+        self.built_radius.truncate(kept);
+        self.built_object.truncate(kept);
+    }
+
     /// Sorts again by (object, index) each list that holds a primitive whose object is not the
     /// one the lists were built or last sorted for (`Validity::Resort`): the same lists a
     /// rebuild from the same centres would make, for far less than a search of the grid (most
@@ -515,4 +551,46 @@ mod tests {
         assert_eq!(merged.validity(&centres, &radii, &objects, nb_bodies), Validity::Valid);
     }
 
+    /// Lists with some bulges dropped (`retain`, as a step that holds some objects' bulges drops
+    /// the others') are the lists a rebuild for the primitives kept makes, and stay valid for
+    /// them.
+    #[test]
+    fn lists_with_bulges_dropped_are_the_lists_built_without_them() {
+        let mut next = uniform(4242);
+        let (nb_bodies, nb_bulges) = (200, 150);
+        let mut centres: Vec<DVec2> = (0..nb_bodies).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
+        let mut radii: Vec<f64> = (0..nb_bodies).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
+        let mut objects: Vec<u32> = (0..nb_bodies).map(|i| (i % 9) as u32).collect();
+        for _ in 0..nb_bulges {
+            let p = (next() * nb_bodies as f64) as usize;
+            let a = next() * std::f64::consts::TAU;
+            centres.push(centres[p] + DVec2::new(a.cos(), a.sin()) * (0.5 * radii[p]));
+            radii.push(0.75 * radii[p]);
+            objects.push(objects[p]);
+        }
+        let skin = SKIN * 80.0;
+        let build = |centres: &[DVec2], radii: &[f64], objects: &[u32]| {
+            let mut g = Grid::default();
+            g.rebuild(centres, DVec2::splat(-100.0), DVec2::splat(800.0), 2.0 * 80.0 + skin);
+            let mut nb = Neighbours::default();
+            nb.rebuild(&g, centres, radii, objects, nb_bodies, skin);
+            nb
+        };
+        let mut lists = build(&centres, &radii, &objects);
+        // drop about a third of the bulges, numbering the rest in order after the bodies
+        let mut map: Vec<u32> = (0..nb_bodies as u32).collect();
+        for _ in 0..nb_bulges {
+            let next_index = map.len() as u32 - map.iter().filter(|&&m| m == NONE).count() as u32;
+            map.push(if next() < 0.66 { next_index } else { NONE });
+        }
+        fn keep<T: Copy>(v: &[T], map: &[u32]) -> Vec<T> {
+            v.iter().zip(map).filter(|(_, &m)| m != NONE).map(|(x, _)| *x).collect()
+        }
+        let (centres, radii, objects) = (keep(&centres, &map), keep(&radii, &map), keep(&objects, &map));
+        assert!(centres.len() > nb_bodies + 60 && centres.len() < nb_bodies + 130, "{} bulges kept", centres.len() - nb_bodies);
+        lists.retain(&map);
+        let rebuilt = build(&centres, &radii, &objects);
+        assert_eq!((&lists.start, &lists.list), (&rebuilt.start, &rebuilt.list));
+        assert_eq!(lists.validity(&centres, &radii, &objects, nb_bodies), Validity::Valid);
+    }
 }

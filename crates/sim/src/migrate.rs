@@ -28,7 +28,10 @@ pub struct PrimOut {
     pub reactions: Vec<(u32, DVec2)>,
     /// Primitives of the same object that invalidate one of its seeds (influence edges).
     pub edges: Vec<u32>,
-    /// Primitives of other objects this one fuses with (contact past the pair's threshold).
+    /// Body primitives of other objects this one fuses with (contact past the pair's threshold;
+    /// a bulge's parent for the bulge, which the influence graph joins to it anyway): indices
+    /// that a step holding some objects' bulges, which drops the others' (`World::hold_bulges`),
+    /// does not move.
     pub fuse: Vec<u32>,
     /// The contact pieces of its squashed seeds.
     pub contacts: Pieces,
@@ -53,8 +56,8 @@ pub struct PrimOut {
     pub fan_area: f64,
     /// Whether the last migration left the contact pieces to `contact_output`.
     pub pieces_due: bool,
-    /// Whether every seed holds `lone_seed`: a bulge-free pass found the primitive alone with
-    /// no obstacle within reach, and nothing moved its seeds since (`World::set_motion` clears
+    /// Whether every seed holds `lone_seed`: its last pass found the primitive alone with no
+    /// obstacle within reach, and nothing moved its seeds since (`World::set_motion` clears
     /// it, the guard's rollback restores it with the seeds). A later pass that finds it so again
     /// has nothing to write, and the guard's snapshot nothing to copy.
     pub lone: bool,
@@ -389,11 +392,13 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let u = ctx.axes[k];
             let hit = if check_obstacles { out.rays.hit(k, 0.5 * r) } else { None };
             let Some(hit) = hit else {
-                // the root of its own field alone, and so of its own terms (it has no bulges)
-                *seed = match pass {
-                    Pass::BulgeFree => lone,
-                    Pass::WithBulges | Pass::NewBulges => Seed { t0: seed.t0, t_eq: seed.t_eq, flags: (lone.flags & !flags::RIGID0) | (seed.flags & flags::RIGID0), ..lone },
-                };
+                // the root of its own field alone, and so of its own terms (it has no bulges),
+                // in any pass: where it is alone with the other objects' bulges it is alone
+                // without them (they only add to those objects' fields), so its bulge-free root
+                // `t0` is the lone circle's too, unsquashed (until session 35 a pass with bulges
+                // kept `t0` and `t_eq` as they were, and only a bulge-free pass made a primitive
+                // lone: a step that holds an object's bulges runs none on it)
+                *seed = lone;
                 continue;
             };
             let t = hit.t;
@@ -491,9 +496,8 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         }
     }
     out.pieces_due = !ctx.pieces && !alone;
-    // a bulge-free pass writes the whole fixed point; a pass with bulges keeps `t0` and `t_eq`,
-    // which hold it if they did
-    out.lone = alone && !check_obstacles && (pass == Pass::BulgeFree || was_lone);
+    // every pass writes the whole fixed point
+    out.lone = alone && !check_obstacles;
     if ctx.gains {
         out.share.sum(seeds, &out.gains);
     }
@@ -692,7 +696,7 @@ fn seed_pieces(ctx: &Ctx, i: usize, seed: &Seed, u: DVec2, wall: Option<DVec2>, 
             if ctx.fusion {
                 let rule = ctx.blend.rule(prims.material[i], prims.material[b.strongest as usize]);
                 if rule.fusion_threshold().is_some_and(|th| cb > th) {
-                    push_new(&mut out.fuse, b.strongest);
+                    push_new(&mut out.fuse, prims.body_of(b.strongest as usize) as u32);
                 }
             }
         });

@@ -90,6 +90,33 @@ impl Primitives {
         self.bulge_of.truncate(n);
     }
 
+    /// Keeps, of the bulges (the primitives from index `bodies` on), those whose parent `keep`
+    /// accepts, in their order.
+    pub fn retain_bulges(&mut self, bodies: usize, keep: impl Fn(u32) -> bool) {
+        let mut w = bodies;
+        for b in bodies..self.len() {
+            if keep(self.bulge_of[b]) {
+                if w != b {
+                    self.put(w, self.get(b));
+                }
+                w += 1;
+            }
+        }
+        self.truncate(w);
+    }
+
+    fn put(&mut self, i: usize, p: Primitive) {
+        self.id[i] = p.id;
+        self.pos[i] = p.pos;
+        self.vel[i] = p.vel;
+        self.mass[i] = p.mass;
+        self.radius[i] = p.radius;
+        self.strength[i] = p.strength;
+        self.material[i] = p.material;
+        self.object[i] = p.object;
+        self.bulge_of[i] = p.bulge_of;
+    }
+
     pub fn get(&self, i: usize) -> Primitive {
         Primitive {
             id: self.id[i],

@@ -108,6 +108,15 @@ pub const HOLD_SPEED: f64 = 0.5;
 /// largest area errors at rest go 0.20% -> 0.40%; a band of three tolerances gives 2.30 and 1.17
 /// for 0.59%.
 pub const HOLD_TOLERANCES: f64 = 2.0;
+/// The least share of the body primitives, in objects that nothing approaches faster than
+/// `HOLD_SPEED`, for a step to try holding its bulges object by object (see
+/// `World::hold_bulges`): below it the step's migration with the bulges it carries would be
+/// wasted on most of the primitives, which the bulge update migrates again. Measured (session
+/// 35, callgrind, 1 thread, steps 301-600, `controlled` over `off` in instructions): at 0.5
+/// `funnel-4-high` 2.102, `funnel-18-high` 2.441, `funnel-36-high` 1.980; at 0.75 2.092,
+/// 2.316, 1.984; at 1.0 (the all-or-nothing gate's) 2.092, 2.385, 1.931, where the resting
+/// `rain-1000`, about 90% of whose primitives are calm, would never try.
+pub const HOLD_SHARE: f64 = 0.75;
 
 /// Least distance from a centre to an obstacle, as a fraction of its radius of influence.
 pub const CLEARANCE: f64 = 0.05;
@@ -220,9 +229,20 @@ pub struct World {
     pub(crate) sites: Vec<Site>,
     /// `find_sites`' buffers and scratch, one a task.
     pub(crate) site_tasks: Vec<SiteBuffer>,
-    /// For each bulge (index - bodies): its site and its paper-mode strength.
+    /// For each bulge this update placed (index - `new_bulges_from`): its site and its
+    /// paper-mode strength.
     pub(crate) bulge_sites: Vec<(Site, f64)>,
     pub(crate) affected: Vec<bool>,
+    /// Per body primitive, whether its object keeps the last update's bulges this step (all
+    /// false in a full bulge update; see `World::hold_bulges`), and of those whether a bulge of
+    /// an object that does not reaches it (its seeds migrate again).
+    pub(crate) holds: Vec<bool>,
+    pub(crate) held_reached: Vec<bool>,
+    /// Each primitive's index once the bulges of the objects that do not hold are dropped
+    /// (`NONE` for those; `update_unheld`).
+    pub(crate) bulge_map: Vec<u32>,
+    /// The first of the bulges this update placed (the ones before it are held objects').
+    pub(crate) new_bulges_from: usize,
     /// The substep of the current step in which each body primitive's seeds last migrated.
     pub(crate) surfaced: Vec<u32>,
     /// For each bulge (index - bodies): whether it is new (second pass) or this correction pass
@@ -366,6 +386,10 @@ impl World {
             site_tasks: Vec::new(),
             bulge_sites: Vec::new(),
             affected: vec![false; bodies],
+            holds: vec![false; bodies],
+            held_reached: vec![false; bodies],
+            bulge_map: Vec::new(),
+            new_bulges_from: bodies,
             surfaced: vec![0; bodies],
             bulge_changed: Vec::new(),
             bulge_slots: Vec::new(),
@@ -555,7 +579,8 @@ impl World {
         if bulge_update {
             let (t, evals) = (Instant::now(), m.field_evals);
             self.prims.truncate(self.bodies);
-            self.bulge_sites.clear();
+            self.holds.clear();
+            self.holds.resize(self.bodies, false);
             self.neighbours(m);
             self.migrate(Pass::BulgeFree, Subset::All, track, substep, false, m);
             self.place_bulges(track, m);

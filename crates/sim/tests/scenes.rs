@@ -233,7 +233,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x26df3cc88678259c;
+const RAIN_250_PINNED: u64 = 0x7a584435d116ff26;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -311,7 +311,7 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0xedd300981002943f),
+    ("funnel-36-high", VolumeMode::Controlled, 0x2fc4203ebd887d2e),
     ("funnel-36-high", VolumeMode::Paper, 0x4ca408a059c6c6d3),
     ("clay", VolumeMode::Controlled, 0x558ebb8757a9c744),
 ];
@@ -348,10 +348,10 @@ fn the_squashed_count_is_the_seeds_count() {
             let m = *w.step();
             assert_eq!(m.squashed_seeds, count(&w.frame()), "step {step}");
             squashed += m.squashed_seeds;
-            held += m.bulges_held as u32;
+            held += (m.held_bodies > 0) as u32;
         }
     }
-    assert!(squashed > 10_000 && held > 20, "{squashed} squashed seed-steps, {held} held steps");
+    assert!(squashed > 10_000 && held > 20, "{squashed} squashed seed-steps, {held} steps that held bulges");
     let loaded = World::from_state(&pile.save_state(), "saved", WorldOptions::default()).unwrap();
     assert!(count(&loaded.frame()) > 100);
     assert_eq!(loaded.frame().metrics.squashed_seeds, count(&loaded.frame()));

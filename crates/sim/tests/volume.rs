@@ -272,6 +272,56 @@ fn a_resting_pile_holds_its_bulges_within_tolerance() {
     assert!(worst <= 0.005, "area_error_max at rest {worst}");
 }
 
+/// A step holds bulges object by object (`World::hold_bulges`): in `funnel-36-high`, where
+/// some blobs of the resting pile stay within tolerance of their goals while others do not, the
+/// ones within keep their bulges (ids and strengths to the bit), gains and goals, and the
+/// others alone take the bulge update, for a fraction of a full update's evaluations, with the
+/// areas still within the pile's tolerance.
+#[test]
+fn a_step_holds_the_bulges_of_the_objects_at_their_goals_and_updates_the_others() {
+    use isoblob_sim::state_file::SavedState;
+    // an object's bulges `(id, strength)` and its controller's gain and goal
+    let kept = |s: &SavedState, object: u32| {
+        let mut bulges: Vec<(u32, u64)> = s.primitives.iter().filter(|p| p.bulge_of.is_some() && p.object == object).map(|p| (p.id, p.strength.to_bits())).collect();
+        bulges.sort_unstable();
+        let controller = s.controllers.iter().find(|c| c.object == object).map(|c| (c.gain.to_bits(), c.goal.to_bits()));
+        (bulges, controller)
+    };
+    let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
+    s.volume.mode = VolumeMode::Controlled;
+    let mut w = world(&s);
+    let bodies = w.frame().bodies;
+    let (mut partial, mut partial_evals, mut full_evals, mut worst) = (0, Vec::new(), Vec::new(), 0.0f64);
+    let mut before = w.save_state();
+    for step in 0..900 {
+        let m = *w.step();
+        let after = w.save_state();
+        let held = m.held_bodies as usize;
+        assert!(held <= bodies && m.bulges_held == (held == bodies), "step {step}: {held} of {bodies} held, bulges_held {}", m.bulges_held);
+        if held > 0 && held < bodies {
+            partial += 1;
+            partial_evals.push(m.update_evals);
+            // the bodies of the objects whose bulges, gain and goal are the step before's: the
+            // held ones, and any other that got no bulges before or after
+            let same: usize = after.objects.iter().filter(|o| kept(&before, o.id) == kept(&after, o.id)).map(|o| o.primitives.len()).sum();
+            assert!(same >= held, "step {step}: {same} bodies kept their bulges, {held} held");
+        } else if held == 0 && step >= 240 && m.update_evals > 0 {
+            full_evals.push(m.update_evals);
+        }
+        if step >= 240 {
+            worst = worst.max(m.area_error_max);
+        }
+        before = after;
+    }
+    partial_evals.sort_unstable();
+    full_evals.sort_unstable();
+    let (p, f) = (partial_evals[partial_evals.len() / 2], full_evals[full_evals.len() / 2]);
+    println!("{partial} steps held some objects, median update {p} evaluations; full updates at rest {} (median {f})", full_evals.len());
+    assert!(partial >= 100, "{partial} steps held some objects' bulges");
+    assert!(2 * p <= f, "a step holding some objects updates for {p} evaluations against a full update's {f}");
+    assert!(worst <= 0.005, "area_error_max at rest {worst}");
+}
+
 /// An object at or over its goal without bulges (blendable blobs fused in a pile, which
 /// blending or a stretch took over their rest area) gets no bulges in `controlled` mode: its
 /// gain is spent, exactly 0. Until session 13 such an object took bulges at its gain, which the
@@ -301,37 +351,49 @@ fn an_object_over_its_goal_gets_no_bulges() {
 /// Blobs sliding on the frictionless floor approach nothing, and hold their bulges while they
 /// slide (the gate reads the approach along the line between two primitives, not their
 /// relative speed: until session 13 `funnel-4-high` held 1 of these 660 steps; 134 in session
-/// 13, 430 since session 14's hold speed, 612 with session 16's controller).
+/// 13, 430 since session 14's hold speed, 612 with session 16's controller). Since session 35
+/// a step holds object by object: a step counts as holding the sliding blob where that blob
+/// kept its bulges (ids and strengths to the bit), its gain and its goal.
 #[test]
 fn blobs_sliding_on_the_floor_hold_their_bulges() {
     let mut s = isoblob_sim::embedded::resolve("funnel-4-high").unwrap();
     s.volume.mode = VolumeMode::Controlled;
     let mut w = world(&s);
+    let kept = |s: &isoblob_sim::state_file::SavedState, object: u32| {
+        let bulges: Vec<(u32, u64)> = s.primitives.iter().filter(|p| p.bulge_of.is_some() && p.object == object).map(|p| (p.id, p.strength.to_bits())).collect();
+        (bulges, s.controllers.iter().find(|c| c.object == object).map(|c| (c.gain.to_bits(), c.goal.to_bits())))
+    };
     let (mut held, mut sliding, mut slid, mut worst) = (0, 0, 0, 0.0f64);
+    let mut before = w.save_state();
     for step in 0..900 {
         let m = *w.step();
-        if step < 240 {
-            continue;
+        let after = w.save_state();
+        if step >= 240 {
+            let f = w.frame();
+            // the fastest object, in radii of influence a second (each is one blob)
+            let speed = |o: &isoblob_sim::frame::ObjectInfo| o.velocity.length() / f.primitives.radius[o.bodies[0] as usize];
+            let fastest = f.objects.iter().max_by(|a, b| speed(a).total_cmp(&speed(b))).unwrap();
+            let fast = speed(fastest) > isoblob_sim::world::HOLD_SPEED;
+            slid += fast as u32;
+            let (bulges, controller) = kept(&after, fastest.id);
+            let held_it = m.held_bodies > 0 && !bulges.is_empty() && (bulges, controller) == kept(&before, fastest.id);
+            sliding += (fast && held_it) as u32;
+            if m.bulges_held {
+                held += 1;
+                worst = worst.max(m.area_error_max);
+            }
         }
-        let f = w.frame();
-        // the fastest object, in radii of influence a second (each is one blob)
-        let fastest = f.objects.iter().map(|o| o.velocity.length() / f.primitives.radius[o.bodies[0] as usize]).fold(0.0, f64::max);
-        let fast = fastest > isoblob_sim::world::HOLD_SPEED;
-        slid += fast as u32;
-        if !m.bulges_held {
-            continue;
-        }
-        held += 1;
-        worst = worst.max(m.area_error_max);
-        sliding += fast as u32;
+        before = after;
     }
-    println!("{held} held, {sliding} of them with a blob sliding; {slid} steps with one");
+    println!("{held} held, {sliding} steps holding a blob that slid; {slid} steps with one");
     assert!(held >= 300, "{held} of 660 steps held");
-    // a gate on the relative speed would hold none of these: most steps with a blob sliding
+    // a gate on the relative speed would hold none of these: many steps with a blob sliding
     // faster than the hold speed hold (114 held in session 14; 77 of 121 in session 16, whose
-    // controller settles the landing closer to the goals and holds 612 steps in all)
+    // controller settles the landing closer to the goals and holds 612 steps in all; 43 of 85
+    // held the sliding blob in session 35, the others updating it alone where it had drifted
+    // out of its band)
     assert!(slid >= 60, "steps with a blob sliding faster than the hold speed: {slid}");
-    assert!(2 * sliding >= slid, "held steps with a blob sliding faster than the hold speed: {sliding} of {slid} ({held} held in all)");
+    assert!(3 * sliding >= slid, "held steps with a blob sliding faster than the hold speed: {sliding} of {slid} ({held} held in all)");
     assert!(worst <= 0.005, "area_error_max in held steps {worst}");
 }
 
@@ -367,19 +429,26 @@ fn a_pile_with_a_creeping_blob_holds_its_bulges() {
 /// changed, so it keeps its root. After `relax` (every migration converged to the tolerance,
 /// no rigid roots kept) every seed on a root is still within the tolerance of one, though some
 /// of them never migrated with the bulges (session 14; before, each pass migrated every seed of
-/// a primitive that a changed bulge's disc met).
+/// a primitive that a changed bulge's disc met). Relaxed from each of ten landing steps (the
+/// seeds kept move from step to step: 38 to 998 of 2,160 over steps 120-150 in session 35).
 #[test]
 fn a_bulge_update_migrates_only_the_seeds_its_bulges_reach() {
     let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
     s.volume.mode = VolumeMode::Controlled;
     let mut w = world(&s);
-    for _ in 0..150 {
+    let (mut kept, mut relaxed) = (0, 0);
+    for step in 0..150 {
         w.step();
+        if step < 140 {
+            continue;
+        }
+        let mut r = World::from_state(&w.save_state(), "landing", WorldOptions::default()).unwrap();
+        let m = *r.relax();
+        assert!(m.bulges > 100, "step {step}: the landing pile has bulges ({})", m.bulges);
+        kept += m.seeds_kept;
+        relaxed += 36 * 60;
+        let worst = r.seed_residuals().into_iter().fold(0.0, f64::max);
+        assert!(worst <= s.solver.tolerance, "step {step}: largest |G - Iso| {worst:e}");
     }
-    let m = *w.relax();
-    assert!(m.bulges > 100, "the landing pile has bulges ({})", m.bulges);
-    let seeds = 36 * 60;
-    assert!(m.seeds_kept * 10 >= seeds as u64, "{} of the {seeds} seeds kept their roots in the passes with bulges", m.seeds_kept);
-    let worst = w.seed_residuals().into_iter().fold(0.0, f64::max);
-    assert!(worst <= s.solver.tolerance, "largest |G - Iso| {worst:e}");
+    assert!(kept * 10 >= relaxed, "{kept} of the {relaxed} seeds kept their roots in the passes with bulges");
 }

@@ -10,54 +10,144 @@ use crate::frame::StepMetrics;
 use crate::grid::within_reach;
 use crate::jacobian::{GainSystem, Row};
 use crate::migrate::Pass;
-use crate::state::Primitive;
+use crate::state::{Primitive, NONE};
 use crate::volume::{bulge_position, find_sites, paper_strength, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
 
-use super::{in_tasks, ms, object_area, Subset, World, HOLD_SPEED, HOLD_TOLERANCES};
+use crate::frame::ObjectInfo;
+
+use super::{in_tasks, ms, object_area, Subset, World, HOLD_SHARE, HOLD_SPEED, HOLD_TOLERANCES};
 
 impl World {
-    /// In `controlled` mode (faded in), a step in which nothing approaches any body faster than
-    /// `HOLD_SPEED` (its approach speed, see `closing`; automatic substeps) first migrates with
-    /// the bulges it carries, which ride with their parents. If then every object is within
-    /// `HOLD_TOLERANCES` tolerances of the goal the last bulge update set it (its rest area where that
-    /// update gave it no bulge, if it is one primitive), or over its goal with a spent gain
-    /// (bulges cannot take an area down), the step keeps those bulges and their gains and skips
-    /// the bulge update (returns true). A resting pile then migrates as without volume
-    /// preservation, its seeds keeping their rigid roots, with the bulges' terms in its
-    /// evaluations. An object of several primitives that has no goal (the update gave it no
-    /// bulge) holds the step only while none of its seeds is squashed: what it lost is not known
-    /// without the bulge-free pass, and without a squashed seed it has no site. (Session 9 tried
-    /// holding under the explicit step, deciding on the areas alone: the areas alternated and
-    /// the piles kept 3 to 10 times the kinetic energy.)
+    /// In `controlled` mode (faded in), a step whose objects that nothing approaches faster
+    /// than `HOLD_SPEED` (its approach speed, see `closing`; automatic substeps) hold at least
+    /// `HOLD_SHARE` of the body primitives first migrates with the bulges it carries, which
+    /// ride with their parents. Each of those objects that is then within `HOLD_TOLERANCES`
+    /// tolerances of the goal the last bulge update set it (its rest area where that update
+    /// gave it no bulge, if it is one primitive), or over its goal with a spent gain (bulges
+    /// cannot take an area down), keeps those bulges and its gain; the others take the bulge
+    /// update (`update_unheld`). Where every object keeps its bulges the step skips the update;
+    /// where none does it runs the update as a step that tries no hold. Returns whether the
+    /// step's surface is done (held, wholly or in part). A resting pile then migrates as
+    /// without volume preservation, its seeds keeping their rigid roots, with the bulges' terms
+    /// in its evaluations. An object of several primitives that has no goal (the update gave it
+    /// no bulge) holds only while none of its seeds is squashed: what it lost is not known
+    /// without the bulge-free pass, and without a squashed seed it has no site. (Session 9
+    /// tried holding under the explicit step, deciding on the areas alone: the areas alternated
+    /// and the piles kept 3 to 10 times the kinetic energy. Until session 35 a step held all
+    /// or nothing, and only where nothing approached faster than `HOLD_SPEED`: a resting
+    /// `rain-1000` pile, whose fused water objects flow, never held.)
     pub(super) fn hold_bulges(&mut self, m: &mut StepMetrics) -> bool {
-        if self.fade_controlled < 1.0 || self.fade_paper > 0.0 || self.prims.len() == self.bodies {
+        if self.fade_controlled < 1.0 || self.fade_paper > 0.0 || self.prims.len() == self.bodies || self.scene.substeps.is_some() {
             return false;
         }
         // the approach speeds of the step (`choose_substeps`): a blob sliding along the floor,
         // which nothing stops (there is no friction), approaches nothing, nor do two sliding
         // past each other (until session 13 the gate read the closing speed, the relative speed
         // `|v_i - v_j|`: `funnel-4-high`, whose blobs slide on the floor, held 1 step of 600)
-        if self.scene.substeps.is_some() || (0..self.bodies).any(|i| self.closing.approach[i] > HOLD_SPEED * self.prims.radius[i]) {
+        let (approach, radius) = (&self.closing.approach, &self.prims.radius);
+        let calm = |o: &ObjectInfo| o.bodies.iter().all(|&i| approach[i as usize] <= HOLD_SPEED * radius[i as usize]);
+        let calm_bodies: usize = self.objects.iter().filter(|o| calm(o)).map(|o| o.bodies.len()).sum();
+        if (calm_bodies as f64) < HOLD_SHARE * self.bodies as f64 {
             return false;
         }
-        self.surface(false, self.solver.track, true, m);
+        // the step's migration with the bulges it carries; the objects are the last influence
+        // graph's, which the step builds again once it has decided
+        self.neighbours(m);
+        self.migrate(Pass::WithBulges, Subset::All, self.solver.track, true, true, m);
         let (n, tolerance, scratch) = (self.n_seeds, HOLD_TOLERANCES * self.volume.tolerance, &mut self.area_scratch);
-        let held = self.objects.iter().all(|o| {
+        let (approach, radius) = (&self.closing.approach, &self.prims.radius);
+        let calm = |o: &ObjectInfo| o.bodies.iter().all(|&i| approach[i as usize] <= HOLD_SPEED * radius[i as usize]);
+        self.holds.clear();
+        self.holds.resize(self.bodies, false);
+        let mut held = 0;
+        for o in self.objects.iter().filter(|o| calm(o)) {
             let controller = self.controllers.get(o.id).filter(|c| c.goal > 0.0);
-            let goal = match controller {
-                Some(c) => c.goal,
-                None if o.bodies.len() == 1 => self.rest_share[o.bodies[0] as usize],
+            let holds = match controller {
+                Some(c) => {
+                    let area = object_area(scratch, &self.prims, &self.seeds, &self.outs, n, &self.axes, &o.bodies);
+                    // over its goal with a gain of 0 (it falls by at most 30% a pass, so below
+                    // 1e-6), the update could not bring it nearer either
+                    (c.gain < 1e-6 && area > c.goal) || (area - c.goal).abs() <= tolerance * c.goal
+                }
+                None if o.bodies.len() == 1 => {
+                    let (area, goal) = (object_area(scratch, &self.prims, &self.seeds, &self.outs, n, &self.axes, &o.bodies), self.rest_share[o.bodies[0] as usize]);
+                    (area - goal).abs() <= tolerance * goal
+                }
                 // no site without a squashed seed: the update would give it no bulge either
-                None => return o.bodies.iter().all(|&i| self.outs[i as usize].squashed == 0),
+                None => o.bodies.iter().all(|&i| self.outs[i as usize].squashed == 0),
             };
-            let area = object_area(scratch, &self.prims, &self.seeds, &self.outs, n, &self.axes, &o.bodies);
-            // over its goal with a gain of 0 (it falls by at most 30% a pass, so below 1e-6),
-            // the update could not bring it nearer either
-            let spent = controller.is_some_and(|c| c.gain < 1e-6) && area > goal;
-            spent || (area - goal).abs() <= tolerance * goal
-        });
-        m.bulges_held = held;
-        held
+            if holds {
+                for &i in &o.bodies {
+                    self.holds[i as usize] = true;
+                }
+                held += o.bodies.len();
+            }
+        }
+        m.held_bodies = held as u32;
+        m.bulges_held = held == self.bodies;
+        if held == 0 {
+            return false;
+        }
+        if held < self.bodies {
+            self.update_unheld(m);
+        } else {
+            self.influence(m);
+        }
+        true
+    }
+
+    /// The bulge update of the objects that do not hold (`holds` false), after the step's
+    /// migration with the bulges it carries: their bulges go, their seeds migrate without them
+    /// (the held objects' bulges are the other objects' terms there), their sites get bulges and
+    /// their gains the correction passes (`bulge_update`), and the held primitives that a
+    /// bulge gone or placed reaches migrate again from where they are (`Pass::WithBulges`; a
+    /// seed that no changed term reaches ends where it starts). The held objects keep their
+    /// gains and goals.
+    fn update_unheld(&mut self, m: &mut StepMetrics) {
+        let (t, evals, track) = (Instant::now(), m.field_evals, self.solver.track);
+        for i in 0..self.bodies {
+            self.held_reached[i] = self.reached_by_unheld_bulges(i);
+        }
+        // their bulges go, from the primitives and from the lists, which stay valid for the rest
+        let (holds, bodies) = (&self.holds, self.bodies);
+        let mut kept = bodies as u32;
+        self.bulge_map.clear();
+        self.bulge_map.extend(0..bodies as u32);
+        self.bulge_map.extend(self.prims.bulge_of[bodies..].iter().map(|&parent| {
+            if holds[parent as usize] {
+                kept += 1;
+                kept - 1
+            } else {
+                NONE
+            }
+        }));
+        self.prims.retain_bulges(bodies, |parent| holds[parent as usize]);
+        self.nbrs.retain(&self.bulge_map);
+        self.neighbours(m);
+        for (a, &h) in self.affected.iter_mut().zip(&self.holds) {
+            *a = !h;
+        }
+        self.migrate(Pass::BulgeFree, Subset::Affected, track, true, false, m);
+        self.place_bulges(track, m);
+        for i in 0..self.bodies {
+            self.affected[i] = self.held_reached[i] || self.reached_by_unheld_bulges(i);
+        }
+        self.migrate(Pass::WithBulges, Subset::Affected, track, true, false, m);
+        self.contact_outputs(m);
+        m.phase_ms.update += ms(t);
+        m.update_evals += m.field_evals - evals;
+        self.influence(m);
+    }
+
+    /// Whether body primitive `i` holds and a bulge of an object that does not (by its parent)
+    /// is in its neighbour list within its reach.
+    fn reached_by_unheld_bulges(&self, i: usize) -> bool {
+        let (prims, bodies, x, r) = (&self.prims, self.bodies, self.prims.pos[i], self.prims.radius[i]);
+        self.holds[i]
+            && self.nbrs.of(i).iter().any(|&j| {
+                let j = j as usize;
+                j >= bodies && !self.holds[prims.bulge_of[j] as usize] && within_reach(x, r, prims.pos[j], prims.radius[j])
+            })
     }
 
     /// The bulge update after the bulge-free first pass: sites, bulges, second pass, and in
@@ -77,17 +167,28 @@ impl World {
         per_object.clear();
         let t = Instant::now();
         let n = self.n_seeds;
-        self.controllers.clear_goals();
+        // the goals of the objects that take the update (a held one keeps its own)
+        if self.holds.contains(&true) {
+            for o in self.objects.iter().filter(|o| !self.holds[o.bodies[0] as usize]) {
+                if let Some(c) = self.controllers.get_mut(o.id) {
+                    c.goal = 0.0;
+                }
+            }
+        } else {
+            self.controllers.clear_goals();
+        }
         self.sites.clear();
+        self.bulge_sites.clear();
+        self.new_bulges_from = self.prims.len();
         // merging is `controlled` mode's: `paper` mode keeps the paper's two sites a run
         let merge = self.fade_paper <= 0.0;
         // found in tasks, appended in order (the sort below orders them by a unique key anyway)
-        let (prims, seeds, outs) = (&self.prims, &self.seeds, &self.outs);
+        let (prims, seeds, outs, holds) = (&self.prims, &self.seeds, &self.outs, &self.holds);
         let found = in_tasks(&self.pool, self.threads, self.bodies, &mut self.site_tasks, |range, (sites, scratch)| {
             sites.clear();
             // a primitive without a squashed seed has no site: its seeds stay unread (the
             // bulge-free pass counted them; in a falling rain most blobs touch nothing)
-            for i in range.filter(|&i| outs[i].squashed > 0) {
+            for i in range.filter(|&i| outs[i].squashed > 0 && !holds[i]) {
                 find_sites(i as u32, &seeds[i * n..(i + 1) * n], 0.5 * prims.radius[i], merge, sites, scratch);
             }
         });
@@ -191,6 +292,7 @@ impl World {
         self.neighbours(m);
         self.bulge_changed.clear();
         self.bulge_changed.resize(self.prims.len() - self.bodies, true);
+        self.bulge_changed[..self.new_bulges_from - self.bodies].fill(false);
         self.mark_affected();
         m.new_bulge_evals += self.migrate(Pass::NewBulges, Subset::ReachedByChangedBulges, track, false, false, m);
         if fc <= 0.0 {
@@ -280,16 +382,21 @@ impl World {
     /// Sets the strengths of bulges `first..end` (one object's) for controller gain `gain`.
     pub(super) fn set_gain(&mut self, first: usize, end: usize, fade_paper: f64, gain: f64) {
         for b in first..end {
-            let (site, sp) = self.bulge_sites[b - self.bodies];
+            let (site, sp) = self.bulge_sites[b - self.new_bulges_from];
             self.prims.strength[b] = (fade_paper * sp + gain * site.fan / self.rest_share[site.parent as usize]).min(MAX_STRENGTH);
         }
     }
 
-    /// Marks the body primitives whose neighbour lists hold a bulge flagged in `bulge_changed`
-    /// (every bulge for the second pass, those whose strength changed for a correction pass).
+    /// Marks the body primitives of the objects that take the update (`holds` false) whose
+    /// neighbour lists hold a bulge flagged in `bulge_changed` (every new bulge for the second
+    /// pass, those whose strength changed for a correction pass).
     pub(super) fn mark_affected(&mut self) {
         let (bodies, changed) = (self.bodies, &self.bulge_changed);
         for i in 0..bodies {
+            if self.holds[i] {
+                self.affected[i] = false;
+                continue;
+            }
             let (x, r) = (self.prims.pos[i], self.prims.radius[i]);
             self.affected[i] = self.nbrs.of(i).iter().any(|&j| {
                 let j = j as usize;

@@ -54,35 +54,21 @@ impl World {
         // graph's, which the step builds again once it has decided
         self.neighbours(m);
         self.migrate(Pass::WithBulges, Subset::All, self.solver.track, true, true, m);
-        let (n, tolerance, scratch) = (self.n_seeds, HOLD_TOLERANCES * self.volume.tolerance, &mut self.area_scratch);
+        let mut scratch = std::mem::take(&mut self.area_scratch);
         let (approach, radius) = (&self.closing.approach, &self.prims.radius);
         let calm = |o: &ObjectInfo| o.bodies.iter().all(|&i| approach[i as usize] <= HOLD_SPEED * radius[i as usize]);
         self.holds.clear();
         self.holds.resize(self.bodies, false);
         let mut held = 0;
         for o in self.objects.iter().filter(|o| calm(o)) {
-            let controller = self.controllers.get(o.id).filter(|c| c.goal > 0.0);
-            let holds = match controller {
-                Some(c) => {
-                    let area = object_area(scratch, &self.prims, &self.seeds, &self.outs, n, &self.axes, &o.bodies);
-                    // over its goal with a gain of 0 (it falls by at most 30% a pass, so below
-                    // 1e-6), the update could not bring it nearer either
-                    (c.gain < 1e-6 && area > c.goal) || (area - c.goal).abs() <= tolerance * c.goal
-                }
-                None if o.bodies.len() == 1 => {
-                    let (area, goal) = (object_area(scratch, &self.prims, &self.seeds, &self.outs, n, &self.axes, &o.bodies), self.rest_share[o.bodies[0] as usize]);
-                    (area - goal).abs() <= tolerance * goal
-                }
-                // no site without a squashed seed: the update would give it no bulge either
-                None => o.bodies.iter().all(|&i| self.outs[i as usize].squashed == 0),
-            };
-            if holds {
+            if self.within_goal(&mut scratch, o) {
                 for &i in &o.bodies {
                     self.holds[i as usize] = true;
                 }
                 held += o.bodies.len();
             }
         }
+        self.area_scratch = scratch;
         m.held_bodies = held as u32;
         m.bulges_held = held == self.bodies;
         if held == 0 {
@@ -104,7 +90,44 @@ impl World {
     /// seed that no changed term reaches ends where it starts). The held objects keep their
     /// gains and goals.
     fn update_unheld(&mut self, m: &mut StepMetrics) {
-        let (t, evals, track) = (Instant::now(), m.field_evals, self.solver.track);
+        let (t, evals) = (Instant::now(), m.field_evals);
+        self.update_round(m);
+        // the held objects whose migration again (`affected`) took them out of their band, kicked
+        // by the new bulges of a neighbour, take an update of their own, the others keeping
+        // theirs (until the next step those objects would stay off: in a resting `rain-1000`
+        // the single blobs' largest error went 0.27% -> 0.94% without it)
+        let mut scratch = std::mem::take(&mut self.area_scratch);
+        let mut kicked = false;
+        for o in &self.objects {
+            let (holds, affected) = (&self.holds, &self.affected);
+            let moved = holds[o.bodies[0] as usize] && o.bodies.iter().any(|&i| affected[i as usize]);
+            let out = moved && !self.within_goal(&mut scratch, o);
+            kicked |= out;
+            if out {
+                m.held_bodies -= o.bodies.len() as u32;
+            }
+            for &i in &o.bodies {
+                self.held_reached[i as usize] = out;
+            }
+        }
+        self.area_scratch = scratch;
+        if kicked {
+            // the objects the first round updated keep their new bulges
+            for (h, &k) in self.holds.iter_mut().zip(&self.held_reached) {
+                *h = !k;
+            }
+            self.update_round(m);
+        }
+        self.contact_outputs(m);
+        m.phase_ms.update += ms(t);
+        m.update_evals += m.field_evals - evals;
+        self.influence(m);
+    }
+
+    /// One round of `update_unheld`: the objects that do not hold drop their bulges and take the
+    /// update; the held primitives a dropped or new bulge reaches are left `affected`.
+    fn update_round(&mut self, m: &mut StepMetrics) {
+        let track = self.solver.track;
         for i in 0..self.bodies {
             self.held_reached[i] = self.reached_by_unheld_bulges(i);
         }
@@ -133,10 +156,29 @@ impl World {
             self.affected[i] = self.held_reached[i] || self.reached_by_unheld_bulges(i);
         }
         self.migrate(Pass::WithBulges, Subset::Affected, track, true, false, m);
-        self.contact_outputs(m);
-        m.phase_ms.update += ms(t);
-        m.update_evals += m.field_evals - evals;
-        self.influence(m);
+    }
+
+    /// Whether object `o` is within `HOLD_TOLERANCES` tolerances of the goal the last bulge
+    /// update set it (its rest area where that update gave it no bulge, if it is one primitive),
+    /// or over that goal with a spent gain, from its seeds as they are (`scratch`: the area's);
+    /// an object of several primitives without a goal, while none of its seeds is squashed.
+    fn within_goal(&self, scratch: &mut crate::boundary::Boundaries, o: &ObjectInfo) -> bool {
+        let tolerance = HOLD_TOLERANCES * self.volume.tolerance;
+        let area = |scratch| object_area(scratch, &self.prims, &self.seeds, &self.outs, self.n_seeds, &self.axes, &o.bodies);
+        match self.controllers.get(o.id).filter(|c| c.goal > 0.0) {
+            Some(c) => {
+                let area = area(scratch);
+                // over its goal with a gain of 0 (it falls by at most 30% a pass, so below
+                // 1e-6), the update could not bring it nearer either
+                (c.gain < 1e-6 && area > c.goal) || (area - c.goal).abs() <= tolerance * c.goal
+            }
+            None if o.bodies.len() == 1 => {
+                let goal = self.rest_share[o.bodies[0] as usize];
+                (area(scratch) - goal).abs() <= tolerance * goal
+            }
+            // no site without a squashed seed: the update would give it no bulge either
+            None => o.bodies.iter().all(|&i| self.outs[i as usize].squashed == 0),
+        }
     }
 
     /// Whether body primitive `i` holds and a bulge of an object that does not (by its parent)

@@ -119,6 +119,9 @@ pub struct Neighbours {
     skin: f64,
     /// Per primitive, whether its object changed (`resort`'s scratch).
     changed: Vec<bool>,
+    /// `insert`'s scratch: the lists it replaces, and one owner's new keys.
+    spare: (Vec<u32>, Vec<u32>),
+    keys: Vec<u64>,
 }
 
 /// What lists built for earlier centres, radii and objects are worth now ([`Neighbours::validity`]).
@@ -199,12 +202,7 @@ impl Neighbours {
         if owners != self.built_owners || centres.len() != self.built_pos.len() || radii != &self.built_radius[..] {
             return None;
         }
-        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-        for (&c, &b) in centres.iter().zip(&self.built_pos) {
-            lo = lo.min(c - b);
-            hi = hi.max(c - b);
-        }
-        let common = 0.5 * (lo + hi);
+        let common = self.common_move(centres);
         Some(centres.iter().zip(&self.built_pos).map(|(&c, &b)| (c - b - common).length_squared()).fold(0.0, |a: f64, x| if x > a || x.is_nan() { x } else { a }))
     }
 
@@ -296,6 +294,65 @@ impl Neighbours {
         self.built_object.extend_from_slice(objects);
         self.built_owners = owners;
         self.skin = skin;
+    }
+
+    /// Adds the primitives from `first` on (bulges just placed, which own no lists) to lists
+    /// that hold every pair within reach for the ones before (`Validity::Valid`; `grid`: the new
+    /// ones' centres alone, cells of at least `2 R_max + 1.5 skin`), where a rebuild would
+    /// search every pair. Each owner's list takes, in (object, index) order, the new ones within
+    /// `R_i + R_b + 1.5 skin`, and each new one is recorded as built where it is less the lists'
+    /// common move (see `validity`), as if it had moved with them since the build. While every
+    /// move relative to the common one stays under half the skin, a pair left out then comes no
+    /// nearer than `R_i + R_b`: since the insertion the pair's distance changed by the owner's
+    /// move less the new one's, which is under the skin, less the owner's move at the insertion,
+    /// which was under half of it.
+    pub fn insert(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], first: usize) {
+        let common = self.common_move(&centres[..first]);
+        let reach = 1.5 * self.skin;
+        let key = |j: u32| (objects[j as usize] as u64) << 32 | j as u64;
+        std::mem::swap(&mut self.start, &mut self.spare.0);
+        std::mem::swap(&mut self.list, &mut self.spare.1);
+        let (old_start, old_list, keys) = (&self.spare.0, &self.spare.1, &mut self.keys);
+        self.start.clear();
+        self.list.clear();
+        self.start.push(0);
+        for i in 0..self.built_owners {
+            let ci = centres[i];
+            keys.clear();
+            grid.for_each_near(ci, |k| {
+                let b = first + k as usize;
+                let r = radii[i] + radii[b] + reach;
+                if (centres[b] - ci).length_squared() < r * r {
+                    keys.push(key(b as u32));
+                }
+            });
+            keys.sort_unstable();
+            let own = &old_list[old_start[i] as usize..old_start[i + 1] as usize];
+            let (mut a, mut b) = (own.iter().peekable(), keys.iter().peekable());
+            loop {
+                let next = match (a.peek(), b.peek()) {
+                    (Some(&&j), Some(&&kb)) if key(j) < kb => a.next().copied(),
+                    (Some(_), Some(_)) | (None, Some(_)) => b.next().map(|&kb| kb as u32),
+                    (Some(_), None) => a.next().copied(),
+                    (None, None) => break,
+                };
+                self.list.extend(next);
+            }
+            self.start.push(self.list.len() as u32);
+        }
+        self.built_pos.extend(centres[first..].iter().map(|&c| c - common));
+        self.built_radius.extend_from_slice(&radii[first..]);
+        self.built_object.extend_from_slice(&objects[first..]);
+    }
+
+    /// The centre of the box that bounds every move since the lists were built (`validity`).
+    fn common_move(&self, centres: &[DVec2]) -> DVec2 {
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for (&c, &b) in centres.iter().zip(&self.built_pos) {
+            lo = lo.min(c - b);
+            hi = hi.max(c - b);
+        }
+        0.5 * (lo + hi)
     }
 
     /// Drops from the lists the primitives that `map` sends to `NONE` and numbers the others
@@ -549,6 +606,69 @@ mod tests {
         assert!(bulges_listed > nb_bulges, "{bulges_listed} bulge entries");
         // and they stay valid while each primitive moves less than half the slack
         assert_eq!(merged.validity(&centres, &radii, &objects, nb_bodies), Validity::Valid);
+    }
+
+    /// Bulges taken into lists built earlier (`insert`, as a step that holds some objects'
+    /// bulges places the others') leave out no pair within reach, there and while the lists
+    /// stay valid: the primitives drift together and each moves on its own up to the skin's
+    /// half before and after the insertion.
+    #[test]
+    fn bulges_taken_into_valid_lists_miss_no_pair_while_the_lists_stay_valid() {
+        let mut next = uniform(9091);
+        let (nb_bodies, nb_old, nb_new) = (250, 100, 60);
+        let mut centres: Vec<DVec2> = (0..nb_bodies).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
+        let mut radii: Vec<f64> = (0..nb_bodies).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
+        let mut objects: Vec<u32> = (0..nb_bodies).map(|i| (i % 11) as u32).collect();
+        let mut add_bulges = |centres: &mut Vec<DVec2>, radii: &mut Vec<f64>, objects: &mut Vec<u32>, count: usize, next: &mut dyn FnMut() -> f64| {
+            for _ in 0..count {
+                let p = (next() * nb_bodies as f64) as usize;
+                let a = next() * std::f64::consts::TAU;
+                centres.push(centres[p] + DVec2::new(a.cos(), a.sin()) * (0.5 * radii[p]));
+                radii.push(0.75 * radii[p]);
+                objects.push(objects[p]);
+            }
+        };
+        add_bulges(&mut centres, &mut radii, &mut objects, nb_old, &mut next);
+        let skin = SKIN * 80.0;
+        let grid_of = |c: &[DVec2], cell: f64| {
+            let mut g = Grid::default();
+            g.rebuild(c, DVec2::splat(-200.0), DVec2::splat(900.0), cell);
+            g
+        };
+        let mut lists = Neighbours::default();
+        lists.rebuild(&grid_of(&centres, 2.0 * 80.0 + skin), &centres, &radii, &objects, nb_bodies, skin);
+        // each primitive moves with the others by 30 units and on its own by up to 0.45 skin
+        let mut drift = |centres: &mut Vec<DVec2>, by: DVec2, next: &mut dyn FnMut() -> f64| {
+            for c in centres.iter_mut() {
+                let a = next() * std::f64::consts::TAU;
+                *c += by + DVec2::new(a.cos(), a.sin()) * (0.225 * skin * next());
+            }
+        };
+        drift(&mut centres, DVec2::new(30.0, -20.0), &mut next);
+        assert_eq!(lists.validity(&centres, &radii, &objects, nb_bodies), Validity::Valid);
+        let first = centres.len();
+        add_bulges(&mut centres, &mut radii, &mut objects, nb_new, &mut next);
+        lists.insert(&grid_of(&centres[first..], 2.0 * 80.0 + 1.5 * skin), &centres, &radii, &objects, first);
+        let check = |lists: &Neighbours, centres: &[DVec2]| {
+            let rebuilt = {
+                let mut nb = Neighbours::default();
+                nb.rebuild(&grid_of(centres, 2.0 * 80.0), centres, &radii, &objects, nb_bodies, 0.0);
+                nb
+            };
+            for i in 0..nb_bodies {
+                let list = lists.of(i);
+                assert!(list.windows(2).all(|w| (objects[w[0] as usize], w[0]) < (objects[w[1] as usize], w[1])), "sorted by (object, index)");
+                let in_reach = |l: &[u32]| l.iter().copied().filter(|&j| within_reach(centres[i], radii[i], centres[j as usize], radii[j as usize])).collect::<Vec<_>>();
+                assert_eq!(in_reach(list), in_reach(rebuilt.of(i)), "list {i}");
+            }
+        };
+        check(&lists, &centres);
+        assert!((first..centres.len()).all(|b| (0..nb_bodies).any(|i| lists.of(i).contains(&(b as u32)))), "every new bulge is listed");
+        // the same drift again: every primitive, the new ones too, within half the skin of the
+        // common move since it was listed
+        drift(&mut centres, DVec2::new(-25.0, 40.0), &mut next);
+        assert_eq!(lists.validity(&centres, &radii, &objects, nb_bodies), Validity::Valid);
+        check(&lists, &centres);
     }
 
     /// Lists with some bulges dropped (`retain`, as a step that holds some objects' bulges drops

@@ -7,7 +7,9 @@
 use std::time::Instant;
 
 use crate::frame::StepMetrics;
-use crate::grid::within_reach;
+use glam::DVec2;
+
+use crate::grid::{within_reach, Validity, SKIN};
 use crate::jacobian::{GainSystem, Row};
 use crate::migrate::Pass;
 use crate::state::{Primitive, NONE};
@@ -331,7 +333,7 @@ impl World {
         m.phase_ms.volume += ms(t);
         // second pass: the seeds the bulges reach, each from where the last bulges had moved it
         // off its bulge-free root (`Pass::start`)
-        self.neighbours(m);
+        self.lists_with_new_bulges(m);
         self.bulge_changed.clear();
         self.bulge_changed.resize(self.prims.len() - self.bodies, true);
         self.bulge_changed[..self.new_bulges_from - self.bodies].fill(false);
@@ -404,6 +406,25 @@ impl World {
             m.correction_evals += self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
             m.correction_passes += 1;
         }
+    }
+
+    /// The neighbour lists once this update's bulges are placed: where held objects' bulges came
+    /// before them and the lists still hold every pair within reach for those (a step that holds
+    /// some objects), the new ones are taken in (`Neighbours::insert`); else built again
+    /// (`neighbours`).
+    fn lists_with_new_bulges(&mut self, m: &mut StepMetrics) {
+        let (first, bodies, prims) = (self.new_bulges_from, self.bodies, &self.prims);
+        let valid = || self.nbrs.validity(&prims.pos[..first], &prims.radius[..first], &prims.object[..first], bodies) == Validity::Valid;
+        if first == bodies || !self.nbrs.holds_bulges() || !valid() {
+            self.neighbours(m);
+            return;
+        }
+        let t = Instant::now();
+        let r_max = prims.radius.iter().copied().fold(0.0, f64::max);
+        let margin = DVec2::splat(r_max);
+        self.bulge_grid.rebuild(&prims.pos[first..], -margin, self.size + margin, (2.0 * r_max + 1.5 * SKIN * r_max).max(1.0));
+        self.nbrs.insert(&self.bulge_grid, &prims.pos, &prims.radius, &prims.object, first);
+        m.phase_ms.neighbours += ms(t);
     }
 
     /// The seed estimate of each object `objects[q]` indexes (`Boundaries::object_area`; 0 for

@@ -234,8 +234,9 @@ pub struct World {
     pub(crate) bulge_sites: Vec<(Site, f64)>,
     pub(crate) affected: Vec<bool>,
     /// Per body primitive, whether its object keeps the last update's bulges this step (all
-    /// false in a full bulge update; see `World::hold_bulges`), and of those whether a bulge of
-    /// an object that does not reaches it (its seeds migrate again).
+    /// false in a full bulge update; see `World::hold_bulges`); and `update_unheld`'s flags: of
+    /// the held ones, whether a bulge of an object that does not hold reaches it (its seeds
+    /// migrate again), then whether that moved its object out of its band.
     pub(crate) holds: Vec<bool>,
     pub(crate) held_reached: Vec<bool>,
     /// Each primitive's index once the bulges of the objects that do not hold are dropped

@@ -6,16 +6,14 @@
 
 use std::time::Instant;
 
-use crate::frame::StepMetrics;
 use glam::DVec2;
 
+use crate::frame::{ObjectInfo, StepMetrics};
 use crate::grid::{within_reach, Validity, SKIN};
 use crate::jacobian::{GainSystem, Row};
 use crate::migrate::Pass;
 use crate::state::{Primitive, NONE};
 use crate::volume::{bulge_position, find_sites, paper_strength, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
-
-use crate::frame::ObjectInfo;
 
 use super::{in_tasks, ms, object_area, Subset, World, HOLD_SHARE, HOLD_SPEED, HOLD_TOLERANCES};
 
@@ -46,9 +44,7 @@ impl World {
         // which nothing stops (there is no friction), approaches nothing, nor do two sliding
         // past each other (until session 13 the gate read the closing speed, the relative speed
         // `|v_i - v_j|`: `funnel-4-high`, whose blobs slide on the floor, held 1 step of 600)
-        let (approach, radius) = (&self.closing.approach, &self.prims.radius);
-        let calm = |o: &ObjectInfo| o.bodies.iter().all(|&i| approach[i as usize] <= HOLD_SPEED * radius[i as usize]);
-        let calm_bodies: usize = self.objects.iter().filter(|o| calm(o)).map(|o| o.bodies.len()).sum();
+        let calm_bodies: usize = self.objects.iter().filter(|o| calm(&self.closing.approach, &self.prims.radius, o)).map(|o| o.bodies.len()).sum();
         if (calm_bodies as f64) < HOLD_SHARE * self.bodies as f64 {
             return false;
         }
@@ -57,13 +53,11 @@ impl World {
         self.neighbours(m);
         self.migrate(Pass::WithBulges, Subset::All, self.solver.track, true, true, m);
         let mut scratch = std::mem::take(&mut self.area_scratch);
-        let (approach, radius) = (&self.closing.approach, &self.prims.radius);
-        let calm = |o: &ObjectInfo| o.bodies.iter().all(|&i| approach[i as usize] <= HOLD_SPEED * radius[i as usize]);
         self.holds.clear();
         self.holds.resize(self.bodies, false);
         let mut held = 0;
-        for o in self.objects.iter().filter(|o| calm(o)) {
-            if self.within_goal(&mut scratch, o) {
+        for o in &self.objects {
+            if calm(&self.closing.approach, &self.prims.radius, o) && self.within_goal(&mut scratch, o) {
                 for &i in &o.bodies {
                     self.holds[i as usize] = true;
                 }
@@ -90,7 +84,8 @@ impl World {
     /// their gains the correction passes (`bulge_update`), and the held primitives that a
     /// bulge gone or placed reaches migrate again from where they are (`Pass::WithBulges`; a
     /// seed that no changed term reaches ends where it starts). The held objects keep their
-    /// gains and goals.
+    /// gains and goals, but for those that this took out of their band, which then take a
+    /// round of the update of their own. Then the contact pieces and the influence graph.
     fn update_unheld(&mut self, m: &mut StepMetrics) {
         let (t, evals) = (Instant::now(), m.field_evals);
         self.update_round(m);
@@ -500,3 +495,9 @@ pub(crate) struct BulgeScratch {
 
 /// One task's sites and `find_sites`' scratch.
 pub(super) type SiteBuffer = (Vec<Site>, Vec<(f64, f64, usize, usize)>);
+
+/// Whether nothing approaches any of object `o`'s primitives faster than `HOLD_SPEED` (their
+/// approach speeds `approach`, radii of influence `radius`): it may hold its bulges.
+fn calm(approach: &[f64], radius: &[f64], o: &ObjectInfo) -> bool {
+    o.bodies.iter().all(|&i| approach[i as usize] <= HOLD_SPEED * radius[i as usize])
+}

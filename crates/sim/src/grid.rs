@@ -228,28 +228,7 @@ impl Neighbours {
     /// chunks joined in order, as `rebuild`.
     #[allow(clippy::too_many_arguments)]
     pub fn merge_bulges(&mut self, bodies: &Neighbours, bulge_grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64) {
-        let key = |j: u32| (objects[j as usize] as u64) << 32 | j as u64;
-        self.search(owners, |i, keys, list| {
-            let ci = centres[i];
-            bulge_grid.for_each_near(ci, |k| {
-                let b = owners + k as usize;
-                let reach = radii[i] + radii[b] + skin;
-                if (centres[b] - ci).length_squared() < reach * reach {
-                    keys.push(key(b as u32));
-                }
-            });
-            keys.sort_unstable();
-            let (mut a, mut b) = (bodies.of(i).iter().peekable(), keys.iter().peekable());
-            loop {
-                let next = match (a.peek(), b.peek()) {
-                    (Some(&&j), Some(&&kb)) if key(j) < kb => a.next().copied(),
-                    (Some(_), Some(_)) | (None, Some(_)) => b.next().map(|&kb| kb as u32),
-                    (Some(_), None) => a.next().copied(),
-                    (None, None) => break,
-                };
-                list.extend(next);
-            }
-        });
+        self.search(owners, |i, keys, list| merge_near(list, bodies.of(i), bulge_grid, i, owners, skin, (centres, radii, objects), keys));
         self.finish(centres, radii, objects, owners, skin);
     }
 
@@ -309,35 +288,15 @@ impl Neighbours {
     pub fn insert(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], first: usize) {
         let common = self.common_move(&centres[..first]);
         let reach = 1.5 * self.skin;
-        let key = |j: u32| (objects[j as usize] as u64) << 32 | j as u64;
         std::mem::swap(&mut self.start, &mut self.spare.0);
         std::mem::swap(&mut self.list, &mut self.spare.1);
-        let (old_start, old_list, keys) = (&self.spare.0, &self.spare.1, &mut self.keys);
+        let (old_start, old_list) = (&self.spare.0, &self.spare.1);
         self.start.clear();
         self.list.clear();
         self.start.push(0);
         for i in 0..self.built_owners {
-            let ci = centres[i];
-            keys.clear();
-            grid.for_each_near(ci, |k| {
-                let b = first + k as usize;
-                let r = radii[i] + radii[b] + reach;
-                if (centres[b] - ci).length_squared() < r * r {
-                    keys.push(key(b as u32));
-                }
-            });
-            keys.sort_unstable();
             let own = &old_list[old_start[i] as usize..old_start[i + 1] as usize];
-            let (mut a, mut b) = (own.iter().peekable(), keys.iter().peekable());
-            loop {
-                let next = match (a.peek(), b.peek()) {
-                    (Some(&&j), Some(&&kb)) if key(j) < kb => a.next().copied(),
-                    (Some(_), Some(_)) | (None, Some(_)) => b.next().map(|&kb| kb as u32),
-                    (Some(_), None) => a.next().copied(),
-                    (None, None) => break,
-                };
-                self.list.extend(next);
-            }
+            merge_near(&mut self.list, own, grid, i, first, reach, (centres, radii, objects), &mut self.keys);
             self.start.push(self.list.len() as u32);
         }
         self.built_pos.extend(centres[first..].iter().map(|&c| c - common));
@@ -430,6 +389,34 @@ impl Neighbours {
     }
 }
 
+/// Appends to `list` the list `own` (in (object, index) order) merged in that order with the
+/// primitives `first + k`, `k` an item of `grid` near primitive `i`, within `R_i + R_b + margin`
+/// of it (`keys`: scratch): a list with the bulges that `grid` holds merged in.
+#[allow(clippy::too_many_arguments)]
+fn merge_near(list: &mut Vec<u32>, own: &[u32], grid: &Grid, i: usize, first: usize, margin: f64, (centres, radii, objects): (&[DVec2], &[f64], &[u32]), keys: &mut Vec<u64>) {
+    let key = |j: u32| (objects[j as usize] as u64) << 32 | j as u64;
+    let ci = centres[i];
+    keys.clear();
+    grid.for_each_near(ci, |k| {
+        let b = first + k as usize;
+        let reach = radii[i] + radii[b] + margin;
+        if (centres[b] - ci).length_squared() < reach * reach {
+            keys.push(key(b as u32));
+        }
+    });
+    keys.sort_unstable();
+    let (mut a, mut b) = (own.iter().peekable(), keys.iter().peekable());
+    loop {
+        let next = match (a.peek(), b.peek()) {
+            (Some(&&j), Some(&&kb)) if key(j) < kb => a.next().copied(),
+            (Some(_), Some(_)) | (None, Some(_)) => b.next().map(|&kb| kb as u32),
+            (Some(_), None) => a.next().copied(),
+            (None, None) => break,
+        };
+        list.extend(next);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -439,6 +426,25 @@ mod tests {
         move || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// `n` body primitives spread over the 700 x 700 box (radii 40 to 80, in `objects` objects
+    /// round robin).
+    fn crowd(next: &mut impl FnMut() -> f64, n: usize, objects: u32) -> (Vec<DVec2>, Vec<f64>, Vec<u32>) {
+        let centres = (0..n).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
+        (centres, (0..n).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect(), (0..n).map(|i| i as u32 % objects).collect())
+    }
+
+    /// `count` bulges after them, each half its parent's radius (one of the first `bodies`)
+    /// from it, of three quarters of its radius.
+    fn add_bulges(next: &mut impl FnMut() -> f64, (centres, radii, objects): (&mut Vec<DVec2>, &mut Vec<f64>, &mut Vec<u32>), bodies: usize, count: usize) {
+        for _ in 0..count {
+            let p = (next() * bodies as f64) as usize;
+            let a = next() * std::f64::consts::TAU;
+            centres.push(centres[p] + DVec2::new(a.cos(), a.sin()) * (0.5 * radii[p]));
+            radii.push(0.75 * radii[p]);
+            objects.push(objects[p]);
         }
     }
 
@@ -561,9 +567,7 @@ mod tests {
     fn lists_with_bulges_merged_from_the_bulge_free_ones_hold_what_a_rebuild_holds() {
         let mut next = uniform(55555);
         let (nb_bodies, nb_bulges) = (300, 120);
-        let mut centres: Vec<DVec2> = (0..nb_bodies).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
-        let mut radii: Vec<f64> = (0..nb_bodies).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
-        let mut objects: Vec<u32> = (0..nb_bodies).map(|i| (i % 7) as u32).collect();
+        let (mut centres, mut radii, mut objects) = crowd(&mut next, nb_bodies, 7);
         let skin = SKIN * 80.0;
         let mut g = Grid::default();
         g.rebuild(&centres, DVec2::ZERO, DVec2::splat(700.0), 2.0 * 80.0 + skin);
@@ -574,13 +578,7 @@ mod tests {
             let a = next() * std::f64::consts::TAU;
             *c += DVec2::new(30.0, -50.0) + DVec2::new(a.cos(), a.sin()) * (0.2 * skin * next());
         }
-        for _ in 0..nb_bulges {
-            let p = (next() * nb_bodies as f64) as usize;
-            let a = next() * std::f64::consts::TAU;
-            centres.push(centres[p] + DVec2::new(a.cos(), a.sin()) * (0.5 * radii[p]));
-            radii.push(0.75 * radii[p]);
-            objects.push(objects[p]);
-        }
+        add_bulges(&mut next, (&mut centres, &mut radii, &mut objects), nb_bodies, nb_bulges);
         let b = ..nb_bodies;
         let slack = base.slack(&centres[b], &radii[b], &objects[b], nb_bodies).expect("the bulge-free lists still hold their pairs");
         assert!(slack >= 0.5 * skin && slack < skin, "{slack}");
@@ -616,19 +614,8 @@ mod tests {
     fn bulges_taken_into_valid_lists_miss_no_pair_while_the_lists_stay_valid() {
         let mut next = uniform(9091);
         let (nb_bodies, nb_old, nb_new) = (250, 100, 60);
-        let mut centres: Vec<DVec2> = (0..nb_bodies).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
-        let mut radii: Vec<f64> = (0..nb_bodies).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
-        let mut objects: Vec<u32> = (0..nb_bodies).map(|i| (i % 11) as u32).collect();
-        let mut add_bulges = |centres: &mut Vec<DVec2>, radii: &mut Vec<f64>, objects: &mut Vec<u32>, count: usize, next: &mut dyn FnMut() -> f64| {
-            for _ in 0..count {
-                let p = (next() * nb_bodies as f64) as usize;
-                let a = next() * std::f64::consts::TAU;
-                centres.push(centres[p] + DVec2::new(a.cos(), a.sin()) * (0.5 * radii[p]));
-                radii.push(0.75 * radii[p]);
-                objects.push(objects[p]);
-            }
-        };
-        add_bulges(&mut centres, &mut radii, &mut objects, nb_old, &mut next);
+        let (mut centres, mut radii, mut objects) = crowd(&mut next, nb_bodies, 11);
+        add_bulges(&mut next, (&mut centres, &mut radii, &mut objects), nb_bodies, nb_old);
         let skin = SKIN * 80.0;
         let grid_of = |c: &[DVec2], cell: f64| {
             let mut g = Grid::default();
@@ -638,7 +625,7 @@ mod tests {
         let mut lists = Neighbours::default();
         lists.rebuild(&grid_of(&centres, 2.0 * 80.0 + skin), &centres, &radii, &objects, nb_bodies, skin);
         // each primitive moves with the others by 30 units and on its own by up to 0.45 skin
-        let mut drift = |centres: &mut Vec<DVec2>, by: DVec2, next: &mut dyn FnMut() -> f64| {
+        let drift = |centres: &mut Vec<DVec2>, by: DVec2, next: &mut dyn FnMut() -> f64| {
             for c in centres.iter_mut() {
                 let a = next() * std::f64::consts::TAU;
                 *c += by + DVec2::new(a.cos(), a.sin()) * (0.225 * skin * next());
@@ -647,7 +634,7 @@ mod tests {
         drift(&mut centres, DVec2::new(30.0, -20.0), &mut next);
         assert_eq!(lists.validity(&centres, &radii, &objects, nb_bodies), Validity::Valid);
         let first = centres.len();
-        add_bulges(&mut centres, &mut radii, &mut objects, nb_new, &mut next);
+        add_bulges(&mut next, (&mut centres, &mut radii, &mut objects), nb_bodies, nb_new);
         lists.insert(&grid_of(&centres[first..], 2.0 * 80.0 + 1.5 * skin), &centres, &radii, &objects, first);
         let check = |lists: &Neighbours, centres: &[DVec2]| {
             let rebuilt = {
@@ -678,16 +665,8 @@ mod tests {
     fn lists_with_bulges_dropped_are_the_lists_built_without_them() {
         let mut next = uniform(4242);
         let (nb_bodies, nb_bulges) = (200, 150);
-        let mut centres: Vec<DVec2> = (0..nb_bodies).map(|_| DVec2::new(next() * 700.0, next() * 700.0)).collect();
-        let mut radii: Vec<f64> = (0..nb_bodies).map(|i| 40.0 + (i % 5) as f64 * 10.0).collect();
-        let mut objects: Vec<u32> = (0..nb_bodies).map(|i| (i % 9) as u32).collect();
-        for _ in 0..nb_bulges {
-            let p = (next() * nb_bodies as f64) as usize;
-            let a = next() * std::f64::consts::TAU;
-            centres.push(centres[p] + DVec2::new(a.cos(), a.sin()) * (0.5 * radii[p]));
-            radii.push(0.75 * radii[p]);
-            objects.push(objects[p]);
-        }
+        let (mut centres, mut radii, mut objects) = crowd(&mut next, nb_bodies, 9);
+        add_bulges(&mut next, (&mut centres, &mut radii, &mut objects), nb_bodies, nb_bulges);
         let skin = SKIN * 80.0;
         let build = |centres: &[DVec2], radii: &[f64], objects: &[u32]| {
             let mut g = Grid::default();

@@ -158,6 +158,11 @@ impl Neighbours {
         &self.list[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
+    /// The skin the lists were built with.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
     /// Whether the lists were built for more primitives than carry seeds (bulges among them).
     pub fn holds_bulges(&self) -> bool {
         self.built_pos.len() > self.built_owners

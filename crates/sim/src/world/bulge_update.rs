@@ -9,7 +9,7 @@ use std::time::Instant;
 use glam::DVec2;
 
 use crate::frame::{ObjectInfo, StepMetrics};
-use crate::grid::{within_reach, Validity, SKIN};
+use crate::grid::{within_reach, Validity};
 use crate::jacobian::{GainSystem, Row};
 use crate::migrate::Pass;
 use crate::state::{Primitive, NONE};
@@ -415,9 +415,10 @@ impl World {
             return;
         }
         let t = Instant::now();
+        // cells that hold every pair within `R_i + R_b + 1.5 skin`, the lists' own skin
         let r_max = prims.radius.iter().copied().fold(0.0, f64::max);
         let margin = DVec2::splat(r_max);
-        self.bulge_grid.rebuild(&prims.pos[first..], -margin, self.size + margin, (2.0 * r_max + 1.5 * SKIN * r_max).max(1.0));
+        self.bulge_grid.rebuild(&prims.pos[first..], -margin, self.size + margin, (2.0 * r_max + 1.5 * self.nbrs.skin()).max(1.0));
         self.nbrs.insert(&self.bulge_grid, &prims.pos, &prims.radius, &prims.object, first);
         m.phase_ms.neighbours += ms(t);
     }

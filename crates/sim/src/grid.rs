@@ -321,7 +321,7 @@ impl Neighbours {
 
     /// Drops from the lists the primitives that `map` sends to `NONE` and numbers the others
     /// `map[j]`, an order-keeping renumbering of the primitives after the first `owners` (the
-    /// bulges, as `Primitives::retain_bulges` keeps some of them): the lists stay sorted by
+    /// bulges, as `Primitives::retain` keeps some of them): the lists stay sorted by
     /// (object, index) and hold every pair within reach that they held, so they stay valid for
     /// the primitives kept, for a pass over the lists where a rebuild searches the grid.
     pub fn retain(&mut self, map: &[u32]) {

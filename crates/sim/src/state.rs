@@ -90,19 +90,19 @@ impl Primitives {
         self.bulge_of.truncate(n);
     }
 
-    /// Keeps, of the bulges (the primitives from index `bodies` on), those whose parent `keep`
-    /// accepts, in their order.
-    pub fn retain_bulges(&mut self, bodies: usize, keep: impl Fn(u32) -> bool) {
-        let mut w = bodies;
-        for b in bodies..self.len() {
-            if keep(self.bulge_of[b]) {
-                if w != b {
-                    self.put(w, self.get(b));
+    /// Keeps the primitives that `map` numbers (drops those it sends to `NONE`), each at index
+    /// `map[j]`: an order-keeping renumbering, as `Neighbours::retain` takes it.
+    pub fn retain(&mut self, map: &[u32]) {
+        let mut kept = 0;
+        for (j, &to) in map.iter().enumerate() {
+            if to != NONE {
+                if to as usize != j {
+                    self.put(to as usize, self.get(j));
                 }
-                w += 1;
+                kept += 1;
             }
         }
-        self.truncate(w);
+        self.truncate(kept);
     }
 
     fn put(&mut self, i: usize, p: Primitive) {

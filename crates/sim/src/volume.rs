@@ -218,14 +218,6 @@ impl Controllers {
         self.position(id).ok().map(|k| &self.0[k].1)
     }
 
-    /// Forgets every controller's goal (a bulge update sets those of the objects it places
-    /// bulges on).
-    pub fn clear_goals(&mut self) {
-        for (_, c) in &mut self.0 {
-            c.goal = 0.0;
-        }
-    }
-
     pub fn get_mut(&mut self, id: u32) -> Option<&mut Controller> {
         self.position(id).ok().map(|k| &mut self.0[k].1)
     }

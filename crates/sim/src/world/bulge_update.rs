@@ -44,8 +44,17 @@ impl World {
         // which nothing stops (there is no friction), approaches nothing, nor do two sliding
         // past each other (until session 13 the gate read the closing speed, the relative speed
         // `|v_i - v_j|`: `funnel-4-high`, whose blobs slide on the floor, held 1 step of 600)
-        let calm_bodies: usize = self.objects.iter().filter(|o| calm(&self.closing.approach, &self.prims.radius, o)).map(|o| o.bodies.len()).sum();
-        if (calm_bodies as f64) < HOLD_SHARE * self.bodies as f64 {
+        // `holds` first marks the calm objects, then those of them within their bands
+        self.holds.clear();
+        self.holds.resize(self.bodies, false);
+        let mut held = 0;
+        for o in self.objects.iter().filter(|o| o.bodies.iter().all(|&i| self.closing.approach[i as usize] <= HOLD_SPEED * self.prims.radius[i as usize])) {
+            for &i in &o.bodies {
+                self.holds[i as usize] = true;
+            }
+            held += o.bodies.len();
+        }
+        if (held as f64) < HOLD_SHARE * self.bodies as f64 {
             return false;
         }
         // the step's migration with the bulges it carries; the objects are the last influence
@@ -53,15 +62,12 @@ impl World {
         self.neighbours(m);
         self.migrate(Pass::WithBulges, Subset::All, self.solver.track, true, true, m);
         let mut scratch = std::mem::take(&mut self.area_scratch);
-        self.holds.clear();
-        self.holds.resize(self.bodies, false);
-        let mut held = 0;
         for o in &self.objects {
-            if calm(&self.closing.approach, &self.prims.radius, o) && self.within_goal(&mut scratch, o) {
+            if self.holds[o.bodies[0] as usize] && !self.within_goal(&mut scratch, o) {
                 for &i in &o.bodies {
-                    self.holds[i as usize] = true;
+                    self.holds[i as usize] = false;
                 }
-                held += o.bodies.len();
+                held -= o.bodies.len();
             }
         }
         self.area_scratch = scratch;
@@ -141,7 +147,7 @@ impl World {
                 NONE
             }
         }));
-        self.prims.retain_bulges(bodies, |parent| holds[parent as usize]);
+        self.prims.retain(&self.bulge_map);
         self.nbrs.retain(&self.bulge_map);
         self.neighbours(m);
         for (a, &h) in self.affected.iter_mut().zip(&self.holds) {
@@ -206,15 +212,12 @@ impl World {
         per_object.clear();
         let t = Instant::now();
         let n = self.n_seeds;
-        // the goals of the objects that take the update (a held one keeps its own)
-        if self.holds.contains(&true) {
-            for o in self.objects.iter().filter(|o| !self.holds[o.bodies[0] as usize]) {
-                if let Some(c) = self.controllers.get_mut(o.id) {
-                    c.goal = 0.0;
-                }
+        // the goals of the objects that take the update (a held one keeps its own; a controller
+        // of no object here goes when the step ends)
+        for o in self.objects.iter().filter(|o| !self.holds[o.bodies[0] as usize]) {
+            if let Some(c) = self.controllers.get_mut(o.id) {
+                c.goal = 0.0;
             }
-        } else {
-            self.controllers.clear_goals();
         }
         self.sites.clear();
         self.bulge_sites.clear();
@@ -497,8 +500,3 @@ pub(crate) struct BulgeScratch {
 /// One task's sites and `find_sites`' scratch.
 pub(super) type SiteBuffer = (Vec<Site>, Vec<(f64, f64, usize, usize)>);
 
-/// Whether nothing approaches any of object `o`'s primitives faster than `HOLD_SPEED` (their
-/// approach speeds `approach`, radii of influence `radius`): it may hold its bulges.
-fn calm(approach: &[f64], radius: &[f64], o: &ObjectInfo) -> bool {
-    o.bodies.iter().all(|&i| approach[i as usize] <= HOLD_SPEED * radius[i as usize])
-}

@@ -272,6 +272,14 @@ fn a_resting_pile_holds_its_bulges_within_tolerance() {
     assert!(worst <= 0.005, "area_error_max at rest {worst}");
 }
 
+/// Object `object`'s bulges in a saved state, `(id, strength bits)` sorted, and its controller's
+/// gain and goal bits: what a step that holds the object's bulges keeps to the bit.
+fn kept(s: &isoblob_sim::state_file::SavedState, object: u32) -> (Vec<(u32, u64)>, Option<(u64, u64)>) {
+    let mut bulges: Vec<(u32, u64)> = s.primitives.iter().filter(|p| p.bulge_of.is_some() && p.object == object).map(|p| (p.id, p.strength.to_bits())).collect();
+    bulges.sort_unstable();
+    (bulges, s.controllers.iter().find(|c| c.object == object).map(|c| (c.gain.to_bits(), c.goal.to_bits())))
+}
+
 /// A step holds bulges object by object (`World::hold_bulges`): in `funnel-36-high`, where
 /// some blobs of the resting pile stay within tolerance of their goals while others do not, the
 /// ones within keep their bulges (ids and strengths to the bit), gains and goals, and the
@@ -279,14 +287,6 @@ fn a_resting_pile_holds_its_bulges_within_tolerance() {
 /// areas still within the pile's tolerance.
 #[test]
 fn a_step_holds_the_bulges_of_the_objects_at_their_goals_and_updates_the_others() {
-    use isoblob_sim::state_file::SavedState;
-    // an object's bulges `(id, strength)` and its controller's gain and goal
-    let kept = |s: &SavedState, object: u32| {
-        let mut bulges: Vec<(u32, u64)> = s.primitives.iter().filter(|p| p.bulge_of.is_some() && p.object == object).map(|p| (p.id, p.strength.to_bits())).collect();
-        bulges.sort_unstable();
-        let controller = s.controllers.iter().find(|c| c.object == object).map(|c| (c.gain.to_bits(), c.goal.to_bits()));
-        (bulges, controller)
-    };
     let mut s = isoblob_sim::embedded::resolve("funnel-36-high").unwrap();
     s.volume.mode = VolumeMode::Controlled;
     let mut w = world(&s);
@@ -359,10 +359,6 @@ fn blobs_sliding_on_the_floor_hold_their_bulges() {
     let mut s = isoblob_sim::embedded::resolve("funnel-4-high").unwrap();
     s.volume.mode = VolumeMode::Controlled;
     let mut w = world(&s);
-    let kept = |s: &isoblob_sim::state_file::SavedState, object: u32| {
-        let bulges: Vec<(u32, u64)> = s.primitives.iter().filter(|p| p.bulge_of.is_some() && p.object == object).map(|p| (p.id, p.strength.to_bits())).collect();
-        (bulges, s.controllers.iter().find(|c| c.object == object).map(|c| (c.gain.to_bits(), c.goal.to_bits())))
-    };
     let (mut held, mut sliding, mut slid, mut worst) = (0, 0, 0, 0.0f64);
     let mut before = w.save_state();
     for step in 0..900 {

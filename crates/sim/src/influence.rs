@@ -47,8 +47,9 @@ impl UnionFind {
 pub struct IdScratch {
     /// Each primitive's component root.
     root: Vec<u32>,
-    /// `(root, old id)` of every primitive, packed as `root << 32 | old id`, sorted: the votes.
-    votes: Vec<u64>,
+    /// `(root, old id)` of every element, packed as `root << 32 | old id`, with its count of
+    /// members, sorted by key: the votes.
+    votes: Vec<(u64, u32)>,
     /// Per component: `(root, size, first vote, end of votes)`, by ascending root.
     comps: Vec<(u32, u32, u32, u32)>,
     /// Each vote run as `(old id, count)`, grouped by component.
@@ -62,31 +63,35 @@ pub struct IdScratch {
 
 /// Gives each component an object id: a component keeps the old id most of its members had
 /// (ties to the smaller id; larger components choose first), other components get fresh ids
-/// from `next_id`. Writes the ids into `object` and returns how many components there are.
-pub fn assign_object_ids(uf: &mut UnionFind, object: &mut [u32], next_id: &mut u32, x: &mut IdScratch) -> usize {
+/// from `next_id`. Element `i` counts as `1 + extra[i]` members with its old id `object[i]` (a
+/// body primitive and its bulges, which are of its object and join its component alone: the
+/// ids are those of a union-find over them all, whose roots are always bodies). Writes the ids
+/// into `object` and returns how many components there are.
+pub fn assign_object_ids(uf: &mut UnionFind, object: &mut [u32], extra: &[u32], next_id: &mut u32, x: &mut IdScratch) -> usize {
     let n = object.len();
     x.root.clear();
     x.votes.clear();
     for (i, &old) in object.iter().enumerate() {
         let root = uf.find(i as u32);
         x.root.push(root);
-        x.votes.push((root as u64) << 32 | old as u64);
+        x.votes.push(((root as u64) << 32 | old as u64, 1 + extra[i]));
     }
-    x.votes.sort_unstable();
+    // sorted by key alone: equal keys are interchangeable in the runs' sums
+    x.votes.sort_unstable_by_key(|&(key, _)| key);
     // components by ascending root, each with its votes by ascending old id
     x.comps.clear();
     x.runs.clear();
     let mut k = 0;
     while k < x.votes.len() {
-        let root = (x.votes[k] >> 32) as u32;
+        let root = (x.votes[k].0 >> 32) as u32;
         let first = x.runs.len() as u32;
         let mut size = 0;
-        while k < x.votes.len() && (x.votes[k] >> 32) as u32 == root {
-            let vote = x.votes[k];
+        while k < x.votes.len() && (x.votes[k].0 >> 32) as u32 == root {
+            let vote = x.votes[k].0;
             let id = vote as u32;
             let mut count = 0;
-            while k < x.votes.len() && x.votes[k] == vote {
-                count += 1;
+            while k < x.votes.len() && x.votes[k].0 == vote {
+                count += x.votes[k].1;
                 k += 1;
             }
             x.runs.push((id, count));
@@ -146,7 +151,7 @@ mod tests {
         let mut obj = vec![7, 7, 9, 9, 9];
         let mut next = 10;
         let mut x = IdScratch::default();
-        assert_eq!(assign_object_ids(&mut uf, &mut obj, &mut next, &mut x), 2);
+        assert_eq!(assign_object_ids(&mut uf, &mut obj, &[0; 5], &mut next, &mut x), 2);
         assert_eq!(obj[0], obj[1]);
         assert_eq!(obj[1], obj[2]);
         assert_ne!(obj[3], obj[0]);
@@ -156,7 +161,30 @@ mod tests {
         uf.reset(5);
         uf.union(0, 1);
         uf.union(3, 4);
-        assert_eq!(assign_object_ids(&mut uf, &mut obj, &mut next, &mut x), 3);
+        assert_eq!(assign_object_ids(&mut uf, &mut obj, &[0; 5], &mut next, &mut x), 3);
         assert_eq!((obj[0], obj[1], obj[2], obj[3]), (7, 7, 10, 9));
+    }
+
+    #[test]
+    fn extra_members_vote_and_size_as_bulges_would() {
+        let mut x = IdScratch::default();
+        let mut uf = UnionFind::default();
+        // {0, 1} with old ids 9 and 7: a tie goes to the smaller id, two bulges on 0 make it 9
+        for (extra, kept) in [([0, 0], 7), ([2, 0], 9)] {
+            uf.reset(2);
+            uf.union(0, 1);
+            let (mut obj, mut next) = (vec![9, 7], 10);
+            assert_eq!(assign_object_ids(&mut uf, &mut obj, &extra, &mut next, &mut x), 1);
+            assert_eq!(obj, [kept, kept]);
+        }
+        // {0} and {1, 2} all of old id 5: the larger component keeps it, and three bulges on 0
+        // make {0} the larger
+        for (extra, ids) in [([0, 0, 0], [6, 5, 5]), ([3, 0, 0], [5, 6, 6])] {
+            uf.reset(3);
+            uf.union(1, 2);
+            let (mut obj, mut next) = (vec![5, 5, 5], 6);
+            assert_eq!(assign_object_ids(&mut uf, &mut obj, &extra, &mut next, &mut x), 2);
+            assert_eq!(obj, ids);
+        }
     }
 }

@@ -253,8 +253,10 @@ pub struct World {
     pub(crate) bulge_slots: Vec<u32>,
     pub(crate) bulge_scratch: BulgeScratch,
     pub(crate) id_scratch: IdScratch,
-    /// `rebuild_objects`' order of primitives.
+    /// `rebuild_objects`' order of body primitives.
     pub(crate) object_order: Vec<u64>,
+    /// The bulges on each body primitive (`count_bulges`).
+    pub(crate) bulges_on: Vec<u32>,
     pub(crate) area_scratch: Boundaries,
     /// `couple_pieces`' buffers, one a task.
     pub(crate) coupling_tasks: Vec<Couplings>,
@@ -397,6 +399,7 @@ impl World {
             bulge_scratch: BulgeScratch::default(),
             id_scratch: IdScratch::default(),
             object_order: Vec::new(),
+            bulges_on: Vec::new(),
             area_scratch: Boundaries::default(),
             area_tasks: Vec::new(),
             coupling_tasks: Vec::new(),
@@ -900,22 +903,29 @@ impl World {
 
     fn influence(&mut self, m: &mut StepMetrics) {
         let t = Instant::now();
-        let n = self.prims.len();
         let before = self.objects.len();
-        self.uf.reset(n);
+        // over the body primitives: the edges and fusions name bodies, and a bulge joins its
+        // parent's component alone, under the parent's root (a union by size of it and the
+        // parent's tree, ties to the smaller index, keeps that root), so its object is its
+        // parent's; in the votes it counts with its parent (`assign_object_ids`). (Until session
+        // 36 the union-find, the votes and `rebuild_objects` took the bulges in one by one: at
+        // rest `funnel-36-high` has 189 bulges on 36 bodies, and 2% of its step went to them.)
+        self.uf.reset(self.bodies);
         for (i, o) in self.outs.iter().enumerate() {
             for &j in o.edges.iter().chain(o.fuse.iter()) {
                 self.uf.union(i as u32, j);
             }
         }
-        for i in self.bodies..n {
-            self.uf.union(i as u32, self.prims.bulge_of[i]);
-        }
         let mut fused_pairs = 0;
         for o in &self.outs {
             fused_pairs += o.fuse.len() as u32;
         }
-        let count = assign_object_ids(&mut self.uf, &mut self.prims.object, &mut self.next_object, &mut self.id_scratch);
+        self.count_bulges();
+        let count = assign_object_ids(&mut self.uf, &mut self.prims.object[..self.bodies], &self.bulges_on, &mut self.next_object, &mut self.id_scratch);
+        let (object, bulge_of) = (&mut self.prims.object, &self.prims.bulge_of);
+        for b in self.bodies..object.len() {
+            object[b] = object[bulge_of[b] as usize];
+        }
         if fused_pairs > 0 && count < before {
             m.fusions += (before - count) as u32;
         }
@@ -1020,13 +1030,25 @@ impl World {
         }
     }
 
-    /// Rebuilds `objects` from the primitives' object ids, reusing the entries (and their
-    /// lists' memory) that are already there.
+    /// Counts the bulges on each body primitive into `bulges_on`.
+    fn count_bulges(&mut self) {
+        self.bulges_on.clear();
+        self.bulges_on.resize(self.bodies, 0);
+        for (b, &parent) in self.prims.bulge_of.iter().enumerate().skip(self.bodies) {
+            debug_assert_eq!(self.prims.object[b], self.prims.object[parent as usize], "a bulge of another object than its parent's");
+            self.bulges_on[parent as usize] += 1;
+        }
+    }
+
+    /// Rebuilds `objects` from the body primitives' object ids (a bulge counts in its parent's
+    /// object), reusing the entries (and their lists' memory) that are already there.
     fn rebuild_objects(&mut self) {
+        self.count_bulges();
         let order = &mut self.object_order;
         order.clear();
-        // (object, index) packed in one key, unique: the unstable sort orders as a stable one would
-        order.extend(self.prims.object.iter().enumerate().map(|(i, &o)| (o as u64) << 32 | i as u64));
+        // (object, index) packed in one key, unique: the unstable sort orders as a stable one
+        // would; a bulge is of its parent's object and counts there (`bulges_on`)
+        order.extend(self.prims.object[..self.bodies].iter().enumerate().map(|(i, &o)| (o as u64) << 32 | i as u64));
         order.sort_unstable();
         let mut count = 0;
         for &key in order.iter() {
@@ -1054,15 +1076,12 @@ impl World {
                 count += 1;
             }
             let o = &mut self.objects[count - 1];
-            if i < self.bodies {
-                o.bodies.push(i as u32);
-                o.rest_area += self.rest_share[i];
-                o.mass += self.prims.mass[i];
-                o.centre += self.prims.pos[i] * self.prims.mass[i];
-                o.velocity += self.prims.vel[i] * self.prims.mass[i];
-            } else {
-                o.bulges += 1;
-            }
+            o.bodies.push(i as u32);
+            o.bulges += self.bulges_on[i];
+            o.rest_area += self.rest_share[i];
+            o.mass += self.prims.mass[i];
+            o.centre += self.prims.pos[i] * self.prims.mass[i];
+            o.velocity += self.prims.vel[i] * self.prims.mass[i];
         }
         self.objects.truncate(count);
         for o in &mut self.objects {

@@ -119,9 +119,6 @@ pub struct Neighbours {
     skin: f64,
     /// Per primitive, whether its object changed (`resort`'s scratch).
     changed: Vec<bool>,
-    /// `insert`'s scratch: the lists it replaces, and one owner's new keys.
-    spare: (Vec<u32>, Vec<u32>),
-    keys: Vec<u64>,
 }
 
 /// What lists built for earlier centres, radii and objects are worth now ([`Neighbours::validity`]).
@@ -258,6 +255,19 @@ impl Neighbours {
     }
 
     fn finish(&mut self, centres: &[DVec2], radii: &[f64], objects: &[u32], owners: usize, skin: f64) {
+        self.join(owners);
+        self.built_pos.clear();
+        self.built_pos.extend_from_slice(centres);
+        self.built_radius.clear();
+        self.built_radius.extend_from_slice(radii);
+        self.built_object.clear();
+        self.built_object.extend_from_slice(objects);
+        self.built_owners = owners;
+        self.skin = skin;
+    }
+
+    /// The lists as `search` left them in its chunks, joined in order.
+    fn join(&mut self, owners: usize) {
         let chunks = owners.div_ceil(CHUNK);
         self.start.clear();
         self.list.clear();
@@ -270,14 +280,6 @@ impl Neighbours {
             }
             self.list.extend_from_slice(list);
         }
-        self.built_pos.clear();
-        self.built_pos.extend_from_slice(centres);
-        self.built_radius.clear();
-        self.built_radius.extend_from_slice(radii);
-        self.built_object.clear();
-        self.built_object.extend_from_slice(objects);
-        self.built_owners = owners;
-        self.skin = skin;
     }
 
     /// Adds the primitives from `first` on (bulges just placed, which own no lists) to lists
@@ -289,21 +291,17 @@ impl Neighbours {
     /// move relative to the common one stays under half the skin, a pair left out then comes no
     /// nearer than `R_i + R_b`: since the insertion the pair's distance changed by the owner's
     /// move less the new one's, which is under the skin, less the owner's move at the insertion,
-    /// which was under half of it.
+    /// which was under half of it. In parallel chunks joined in order, as `rebuild`.
     pub fn insert(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], first: usize) {
         let common = self.common_move(&centres[..first]);
         let reach = 1.5 * self.skin;
-        std::mem::swap(&mut self.start, &mut self.spare.0);
-        std::mem::swap(&mut self.list, &mut self.spare.1);
-        let (old_start, old_list) = (&self.spare.0, &self.spare.1);
-        self.start.clear();
-        self.list.clear();
-        self.start.push(0);
-        for i in 0..self.built_owners {
+        let (old_start, old_list) = (std::mem::take(&mut self.start), std::mem::take(&mut self.list));
+        self.search(self.built_owners, |i, keys, list| {
             let own = &old_list[old_start[i] as usize..old_start[i + 1] as usize];
-            merge_near(&mut self.list, own, grid, i, first, reach, (centres, radii, objects), &mut self.keys);
-            self.start.push(self.list.len() as u32);
-        }
+            merge_near(list, own, grid, i, first, reach, (centres, radii, objects), keys);
+        });
+        (self.start, self.list) = (old_start, old_list);
+        self.join(self.built_owners);
         self.built_pos.extend(centres[first..].iter().map(|&c| c - common));
         self.built_radius.extend_from_slice(&radii[first..]);
         self.built_object.extend_from_slice(&objects[first..]);

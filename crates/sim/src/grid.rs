@@ -323,20 +323,15 @@ impl Neighbours {
     /// (object, index) and hold every pair within reach that they held, so they stay valid for
     /// the primitives kept, for a pass over the lists where a rebuild searches the grid.
     pub fn retain(&mut self, map: &[u32]) {
-        let (mut w, mut begin) = (0, 0);
-        for i in 0..self.built_owners {
-            let end = self.start[i + 1] as usize;
-            for k in begin..end {
-                let j = map[self.list[k] as usize];
-                if j != NONE {
-                    self.list[w] = j;
-                    w += 1;
-                }
-            }
-            begin = end;
-            self.start[i + 1] = w as u32;
-        }
-        self.list.truncate(w);
+        // in parallel chunks joined in order, as `rebuild` (serially, 1.2 M instructions a call
+        // in the resting `rain-1000`)
+        let (old_start, old_list) = (std::mem::take(&mut self.start), std::mem::take(&mut self.list));
+        self.search(self.built_owners, |i, _, list| {
+            let own = &old_list[old_start[i] as usize..old_start[i + 1] as usize];
+            list.extend(own.iter().map(|&j| map[j as usize]).filter(|&j| j != NONE));
+        });
+        (self.start, self.list) = (old_start, old_list);
+        self.join(self.built_owners);
         let mut kept = 0;
         for (j, &to) in map.iter().enumerate().take(self.built_pos.len()) {
             if to != NONE {

@@ -7,6 +7,7 @@
 use std::time::Instant;
 
 use glam::DVec2;
+use rayon::prelude::*;
 
 use crate::frame::{ObjectInfo, StepMetrics};
 use crate::grid::{within_reach, Validity};
@@ -61,16 +62,24 @@ impl World {
         // graph's, which the step builds again once it has decided
         self.neighbours(m);
         self.migrate(Pass::WithBulges, Subset::All, self.solver.track, true, true, m);
-        let mut scratch = std::mem::take(&mut self.area_scratch);
-        for o in &self.objects {
-            if self.holds[o.bodies[0] as usize] && !self.within_goal(&mut scratch, o) {
-                for &i in &o.bodies {
+        // the calm objects' areas, in tasks (one by one they took 1% of a resting `rain-1000`'s
+        // step on its main thread)
+        let mut tasks = std::mem::take(&mut self.area_tasks);
+        let (prims, seeds, outs, axes, n, holds) = (&self.prims, &self.seeds, &self.outs, &self.axes, self.n_seeds, &self.holds);
+        let measured = in_tasks(&self.pool, self.threads, self.objects.len(), &mut tasks, |range, (b, areas)| {
+            areas.clear();
+            areas.extend(self.objects[range].iter().map(|o| if holds[o.bodies[0] as usize] { object_area(b, prims, seeds, outs, n, axes, &o.bodies) } else { f64::NAN }));
+        });
+        for (k, &area) in measured.iter().flat_map(|(_, areas)| areas).enumerate() {
+            let o = &self.objects[k];
+            if self.holds[o.bodies[0] as usize] && !self.within_goal(o, || area) {
+                for &i in &self.objects[k].bodies {
                     self.holds[i as usize] = false;
                 }
-                held -= o.bodies.len();
+                held -= self.objects[k].bodies.len();
             }
         }
-        self.area_scratch = scratch;
+        self.area_tasks = tasks;
         m.held_bodies = held as u32;
         m.bulges_held = held == self.bodies;
         if held == 0 {
@@ -104,7 +113,8 @@ impl World {
         for o in &self.objects {
             let (holds, affected) = (&self.holds, &self.affected);
             let moved = holds[o.bodies[0] as usize] && o.bodies.iter().any(|&i| affected[i as usize]);
-            let out = moved && !self.within_goal(&mut scratch, o);
+            let area = || object_area(&mut scratch, &self.prims, &self.seeds, &self.outs, self.n_seeds, &self.axes, &o.bodies);
+            let out = moved && !self.within_goal(o, area);
             kicked |= out;
             if out {
                 m.held_bodies -= o.bodies.len() as u32;
@@ -131,9 +141,9 @@ impl World {
     /// update; the held primitives a dropped or new bulge reaches are left `affected`.
     fn update_round(&mut self, m: &mut StepMetrics) {
         let track = self.solver.track;
-        for i in 0..self.bodies {
-            self.held_reached[i] = self.reached_by_unheld_bulges(i);
-        }
+        let mut reached = std::mem::take(&mut self.held_reached);
+        self.mark_reached_by_unheld_bulges(&mut reached, |_| false);
+        self.held_reached = reached;
         // their bulges go, from the primitives and from the lists, which stay valid for the rest
         let (holds, bodies) = (&self.holds, self.bodies);
         let mut kept = bodies as u32;
@@ -155,33 +165,42 @@ impl World {
         }
         self.migrate(Pass::BulgeFree, Subset::Affected, track, true, false, m);
         self.place_bulges(track, m);
-        for i in 0..self.bodies {
-            self.affected[i] = self.held_reached[i] || self.reached_by_unheld_bulges(i);
-        }
+        let mut affected = std::mem::take(&mut self.affected);
+        self.mark_reached_by_unheld_bulges(&mut affected, |i| self.held_reached[i]);
+        self.affected = affected;
         self.migrate(Pass::WithBulges, Subset::Affected, track, true, false, m);
     }
 
     /// Whether object `o` is within `HOLD_TOLERANCES` tolerances of the goal the last bulge
     /// update set it (its rest area where that update gave it no bulge, if it is one primitive),
-    /// or over that goal with a spent gain, from its seeds as they are (`scratch`: the area's);
-    /// an object of several primitives without a goal, while none of its seeds is squashed.
-    fn within_goal(&self, scratch: &mut crate::boundary::Boundaries, o: &ObjectInfo) -> bool {
+    /// or over that goal with a spent gain, from its seeds as they are (`area`: their estimate of
+    /// its area, asked for where it counts); an object of several primitives without a goal,
+    /// while none of its seeds is squashed.
+    fn within_goal(&self, o: &ObjectInfo, area: impl FnOnce() -> f64) -> bool {
         let tolerance = HOLD_TOLERANCES * self.volume.tolerance;
-        let area = |scratch| object_area(scratch, &self.prims, &self.seeds, &self.outs, self.n_seeds, &self.axes, &o.bodies);
         match self.controllers.get(o.id).filter(|c| c.goal > 0.0) {
             Some(c) => {
-                let area = area(scratch);
+                let area = area();
                 // over its goal with a gain of 0 (it falls by at most 30% a pass, so below
                 // 1e-6), the update could not bring it nearer either
                 (c.gain < 1e-6 && area > c.goal) || (area - c.goal).abs() <= tolerance * c.goal
             }
             None if o.bodies.len() == 1 => {
                 let goal = self.rest_share[o.bodies[0] as usize];
-                (area(scratch) - goal).abs() <= tolerance * goal
+                (area() - goal).abs() <= tolerance * goal
             }
             // no site without a squashed seed: the update would give it no bulge either
             None => o.bodies.iter().all(|&i| self.outs[i as usize].squashed == 0),
         }
+    }
+
+    /// Sets `out[i]` for each body primitive `i` to `also(i)` or whether it is reached by the
+    /// bulges of the objects that do not hold (`reached_by_unheld_bulges`), in parallel (a pass
+    /// over every body's list: one by one, 2% of a resting `rain-1000`'s step on its main
+    /// thread).
+    fn mark_reached_by_unheld_bulges(&self, out: &mut [bool], also: impl Fn(usize) -> bool + Sync) {
+        let mark = |(i, o): (usize, &mut bool)| *o = also(i) || self.reached_by_unheld_bulges(i);
+        self.pool.install(|| out[..self.bodies].par_iter_mut().enumerate().with_min_len(256).for_each(mark));
     }
 
     /// Whether body primitive `i` holds and a bulge of an object that does not (by its parent)

@@ -196,6 +196,13 @@ fn too_many_seeds_flag() {
 }
 
 #[test]
+fn too_many_threads_flag() {
+    // (100,000 asked for once panicked in the threads' set-up and left the pool waiting)
+    assert_bad_input(&isoblob(&["run", "drop-blob", "--threads", "100000", "--steps", "1"]), &["drop-blob", "threads", "100000", "0..=256"]);
+    assert_bad_input(&isoblob(&["bench", "--threads", "257", "--scenes", "drop-blob"]), &["drop-blob", "threads", "257", "0..=256"]);
+}
+
+#[test]
 fn non_finite_position() {
     let src = "Scene(\n  primitives: [(pos: (inf, 3))],\n)\n";
     let dir = TempDir::new("non_finite_position");

@@ -127,10 +127,16 @@ pub const CLEARANCE: f64 = 0.05;
 /// radius if that is less (see `surface_moving`).
 pub const UNSEEN_COMPRESSION: f64 = 0.01;
 
+/// The most worker threads a world takes (`WorldOptions::threads`): far more than the step has
+/// work for, and far fewer than a machine fails to start (100,000 asked for ran out of memory
+/// in the threads' own set-up, which panics there and leaves the pool waiting forever).
+pub const MAX_THREADS: usize = 256;
+
 /// Options that are not part of a scene.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WorldOptions {
-    /// Worker threads (0: one per core). Results are bit-identical for any count.
+    /// Worker threads (0: one per core, at most `MAX_THREADS`). Results are bit-identical for
+    /// any count.
     pub threads: usize,
     /// Overrides the scene's seeds per primitive.
     pub seeds: Option<u32>,
@@ -333,7 +339,14 @@ impl World {
         let blend = BlendTable::new(&materials, &pairs);
         let size = DVec2::new(scene.size.0, scene.size.1);
         let n_seeds = scene.seeds as usize;
-        let threads = if options.threads == 0 { rayon::current_num_threads() } else { options.threads };
+        if options.threads > MAX_THREADS {
+            return Err(SceneError::Invalid {
+                origin: origin.to_string(),
+                field: "threads".into(),
+                msg: format!("{} is out of range: allowed 0..={MAX_THREADS} (0: one per core)", options.threads),
+            });
+        }
+        let threads = if options.threads == 0 { rayon::current_num_threads().min(MAX_THREADS) } else { options.threads };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| SceneError::Invalid {
             origin: origin.to_string(),
             field: "threads".into(),

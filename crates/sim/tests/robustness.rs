@@ -145,3 +145,14 @@ fn the_guard_names_the_first_runaway_on_any_thread_count() {
         assert_eq!(m.squashed_seeds, before);
     }
 }
+
+/// More worker threads than `MAX_THREADS` are refused with an error naming the field, before any
+/// thread starts (100,000 once ran the machine out of memory in the threads' own set-up).
+#[test]
+fn too_many_threads_are_refused() {
+    let scene = isoblob_sim::embedded::resolve("drop-blob").unwrap();
+    let max = isoblob_sim::world::MAX_THREADS;
+    let err = World::new(&scene, WorldOptions { threads: max + 1, ..Default::default() }).err().expect("refused").to_string();
+    assert!(err.contains("threads") && err.contains(&format!("{}", max + 1)), "{err}");
+    assert!(World::new(&scene, WorldOptions { threads: 2, ..Default::default() }).is_ok());
+}

@@ -73,10 +73,10 @@ impl World {
         for (k, &area) in measured.iter().flat_map(|(_, areas)| areas).enumerate() {
             let o = &self.objects[k];
             if self.holds[o.bodies[0] as usize] && !self.within_goal(o, || area) {
-                for &i in &self.objects[k].bodies {
+                for &i in &o.bodies {
                     self.holds[i as usize] = false;
                 }
-                held -= self.objects[k].bodies.len();
+                held -= o.bodies.len();
             }
         }
         self.area_tasks = tasks;

@@ -266,6 +266,15 @@ impl Neighbours {
         self.skin = skin;
     }
 
+    /// Each owner's list made again from its old one by `each(old, i, keys, list)` (`keys` a
+    /// scratch buffer), in parallel chunks joined in order, as `rebuild`.
+    fn remake(&mut self, each: impl Fn(&[u32], usize, &mut Vec<u64>, &mut Vec<u32>) + Sync) {
+        let (old_start, old_list) = (std::mem::take(&mut self.start), std::mem::take(&mut self.list));
+        self.search(self.built_owners, |i, keys, list| each(&old_list[old_start[i] as usize..old_start[i + 1] as usize], i, keys, list));
+        (self.start, self.list) = (old_start, old_list);
+        self.join(self.built_owners);
+    }
+
     /// The lists as `search` left them in its chunks, joined in order.
     fn join(&mut self, owners: usize) {
         let chunks = owners.div_ceil(CHUNK);
@@ -291,17 +300,11 @@ impl Neighbours {
     /// move relative to the common one stays under half the skin, a pair left out then comes no
     /// nearer than `R_i + R_b`: since the insertion the pair's distance changed by the owner's
     /// move less the new one's, which is under the skin, less the owner's move at the insertion,
-    /// which was under half of it. In parallel chunks joined in order, as `rebuild`.
+    /// which was under half of it. In parallel chunks joined in order (`remake`).
     pub fn insert(&mut self, grid: &Grid, centres: &[DVec2], radii: &[f64], objects: &[u32], first: usize) {
         let common = self.common_move(&centres[..first]);
         let reach = 1.5 * self.skin;
-        let (old_start, old_list) = (std::mem::take(&mut self.start), std::mem::take(&mut self.list));
-        self.search(self.built_owners, |i, keys, list| {
-            let own = &old_list[old_start[i] as usize..old_start[i + 1] as usize];
-            merge_near(list, own, grid, i, first, reach, (centres, radii, objects), keys);
-        });
-        (self.start, self.list) = (old_start, old_list);
-        self.join(self.built_owners);
+        self.remake(|own, i, keys, list| merge_near(list, own, grid, i, first, reach, (centres, radii, objects), keys));
         self.built_pos.extend(centres[first..].iter().map(|&c| c - common));
         self.built_radius.extend_from_slice(&radii[first..]);
         self.built_object.extend_from_slice(&objects[first..]);
@@ -321,17 +324,11 @@ impl Neighbours {
     /// `map[j]`, an order-keeping renumbering of the primitives after the first `owners` (the
     /// bulges, as `Primitives::retain` keeps some of them): the lists stay sorted by
     /// (object, index) and hold every pair within reach that they held, so they stay valid for
-    /// the primitives kept, for a pass over the lists where a rebuild searches the grid.
+    /// the primitives kept, for a pass over the lists where a rebuild searches the grid. In
+    /// parallel chunks joined in order (`remake`; serially 1.2 M instructions a call in the
+    /// resting `rain-1000`).
     pub fn retain(&mut self, map: &[u32]) {
-        // in parallel chunks joined in order, as `rebuild` (serially, 1.2 M instructions a call
-        // in the resting `rain-1000`)
-        let (old_start, old_list) = (std::mem::take(&mut self.start), std::mem::take(&mut self.list));
-        self.search(self.built_owners, |i, _, list| {
-            let own = &old_list[old_start[i] as usize..old_start[i + 1] as usize];
-            list.extend(own.iter().map(|&j| map[j as usize]).filter(|&j| j != NONE));
-        });
-        (self.start, self.list) = (old_start, old_list);
-        self.join(self.built_owners);
+        self.remake(|own, _, _, list| list.extend(own.iter().map(|&j| map[j as usize]).filter(|&j| j != NONE)));
         let mut kept = 0;
         for (j, &to) in map.iter().enumerate().take(self.built_pos.len()) {
             if to != NONE {

@@ -268,6 +268,8 @@ pub struct World {
     pub(crate) coupling_tasks: Vec<Couplings>,
     /// `object_areas`' scratch and areas, one a task.
     pub(crate) area_tasks: Vec<(Boundaries, Vec<f64>)>,
+    /// `hold_bulges`' buffers, one a task: an area's scratch and each object's verdict.
+    pub(crate) hold_tasks: Vec<(Boundaries, Vec<bool>)>,
     pub(crate) snapshot: Snapshot,
     /// Snapshots taken so far (the guard's; `PrimOut::saved_in` names the one a primitive's
     /// saved seeds belong to).
@@ -415,6 +417,7 @@ impl World {
             bulges_on: Vec::new(),
             area_scratch: Boundaries::default(),
             area_tasks: Vec::new(),
+            hold_tasks: Vec::new(),
             coupling_tasks: Vec::new(),
             snapshot: Snapshot::default(),
             snapshots: 0,

@@ -62,24 +62,23 @@ impl World {
         // graph's, which the step builds again once it has decided
         self.neighbours(m);
         self.migrate(Pass::WithBulges, Subset::All, self.solver.track, true, true, m);
-        // the calm objects' areas, in tasks (one by one they took 1% of a resting `rain-1000`'s
+        // which calm objects left their bands, decided in tasks, each measuring an area only
+        // where `within_goal` asks for one (one by one they took 1% of a resting `rain-1000`'s
         // step on its main thread)
-        let mut tasks = std::mem::take(&mut self.area_tasks);
-        let (prims, seeds, outs, axes, n, holds) = (&self.prims, &self.seeds, &self.outs, &self.axes, self.n_seeds, &self.holds);
-        let measured = in_tasks(&self.pool, self.threads, self.objects.len(), &mut tasks, |range, (b, areas)| {
-            areas.clear();
-            areas.extend(self.objects[range].iter().map(|o| if holds[o.bodies[0] as usize] { object_area(b, prims, seeds, outs, n, axes, &o.bodies) } else { f64::NAN }));
+        let mut tasks = std::mem::take(&mut self.hold_tasks);
+        let this = &*self;
+        let decided = in_tasks(&this.pool, this.threads, this.objects.len(), &mut tasks, |range, (b, out)| {
+            let area = |o: &ObjectInfo, b: &mut crate::boundary::Boundaries| object_area(b, &this.prims, &this.seeds, &this.outs, this.n_seeds, &this.axes, &o.bodies);
+            out.clear();
+            out.extend(this.objects[range].iter().map(|o| this.holds[o.bodies[0] as usize] && !this.within_goal(o, || area(o, b))));
         });
-        for (k, &area) in measured.iter().flat_map(|(_, areas)| areas).enumerate() {
-            let o = &self.objects[k];
-            if self.holds[o.bodies[0] as usize] && !self.within_goal(o, || area) {
-                for &i in &o.bodies {
-                    self.holds[i as usize] = false;
-                }
-                held -= o.bodies.len();
+        for (k, _) in decided.iter().flat_map(|(_, out)| out).enumerate().filter(|&(_, &out)| out) {
+            for &i in &self.objects[k].bodies {
+                self.holds[i as usize] = false;
             }
+            held -= self.objects[k].bodies.len();
         }
-        self.area_tasks = tasks;
+        self.hold_tasks = tasks;
         m.held_bodies = held as u32;
         m.bulges_held = held == self.bodies;
         if held == 0 {

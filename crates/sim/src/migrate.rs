@@ -529,11 +529,10 @@ fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[P
     evaluate_points(ctx.axes, ctx.gains, x, sectors, asked, samples);
     let rule = Rule { tol: ctx.tolerance, track: ctx.track * r, newton: true };
     next.clear();
-    for (&(k, _), &first) in asked.iter().zip(samples.iter()) {
+    for (&(k, _), first) in asked.iter().zip(samples.iter()) {
         let Plan::Migrates { t_hi, start } = plan[k as usize] else { unreachable!("only migrating seeds are asked") };
-        // (built in its slot: built apart and moved there, each search was copied once more)
         let s = &mut search[k as usize];
-        *s = Search::new(start, t_hi, first);
+        s.restart(start, t_hi, first);
         if let Some(t) = s.next(&rule) {
             next.push((k, t));
         }
@@ -542,7 +541,7 @@ fn migrate_in_lockstep(ctx: &Ctx, x: DVec2, r: f64, sectors: &Sectors, plan: &[P
         std::mem::swap(asked, next);
         evaluate_points(ctx.axes, ctx.gains, x, sectors, asked, samples);
         next.clear();
-        for (&(k, _), &sample) in asked.iter().zip(samples.iter()) {
+        for (&(k, _), sample) in asked.iter().zip(samples.iter()) {
             let s = &mut search[k as usize];
             s.feed(sample);
             if let Some(t) = s.next(&rule) {

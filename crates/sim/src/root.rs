@@ -68,7 +68,7 @@ impl Method {
 /// the root (quadratic convergence), and the returned `h` and sample are those of the point the
 /// step left from; the next substep's migration starts there. With the surface moving a
 /// fraction of a unit per substep, most seeds cost one evaluation instead of two or three.
-pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, track: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
+pub fn migrate_with<S: Copy + Default>(method: Method, t_prev: f64, t_hi: f64, tol: f64, track: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
     match method {
         Method::Safeguarded => migrate_inner(t_prev, t_hi, tol, track, &mut eval, true),
         Method::Bisection => migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, false),
@@ -109,7 +109,7 @@ pub fn migrate_with<S: Copy>(method: Method, t_prev: f64, t_hi: f64, tol: f64, t
 
 /// Migrates a seed from `t_prev` to a root in `[0, t_hi]`. `eval(t)` returns
 /// `(h, dh/dt, sample)`; `tol` bounds `|h|` at a root.
-pub fn migrate<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
+pub fn migrate<S: Copy + Default>(t_prev: f64, t_hi: f64, tol: f64, mut eval: impl FnMut(f64) -> (f64, f64, S)) -> Migration<S> {
     migrate_inner(t_prev, t_hi, tol, 0.0, &mut eval, true)
 }
 
@@ -124,13 +124,14 @@ pub fn first_point(t_prev: f64, t_hi: f64) -> f64 {
 
 /// A migration with its evaluations made one by one (`Search`'s loop).
 #[inline(always)]
-fn migrate_inner<S: Copy>(t_prev: f64, t_hi: f64, tol: f64, track: f64, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
-    let first = eval(first_point(t_prev, t_hi));
-    let (mut search, rule) = (Search::new(t_prev, t_hi, first), Rule { tol, track, newton: use_newton });
+fn migrate_inner<S: Copy + Default>(t_prev: f64, t_hi: f64, tol: f64, track: f64, eval: &mut impl FnMut(f64) -> (f64, f64, S), use_newton: bool) -> Migration<S> {
+    let mut search = Search::default();
+    search.restart(t_prev, t_hi, &eval(first_point(t_prev, t_hi)));
+    let rule = Rule { tol, track, newton: use_newton };
     loop {
         match search.next(&rule) {
             None => return search.result(),
-            Some(t) => search.feed(eval(t)),
+            Some(t) => search.feed(&eval(t)),
         }
     }
 }
@@ -169,18 +170,28 @@ pub struct Rule {
 }
 
 impl<S: Copy> Search<S> {
-    /// A search from `t_prev` within `[0, t_hi]` given its first evaluation, at
-    /// `first_point(t_prev, t_hi)`.
+    /// Makes this the search from `t_prev` within `[0, t_hi]` given its first evaluation, at
+    /// `first_point(t_prev, t_hi)`: field by field, from where the caller keeps the sample.
+    /// (Built as a new value and moved into its slot, the sample went through the stack in
+    /// stores that the slot's loads straddled, one stall of the store buffer a seed: 4.5% of
+    /// `migrate_primitive`'s samples in `perf` over landing steps of `rain-1000`.)
     #[inline(always)]
-    pub fn new(t_prev: f64, t_hi: f64, first: (f64, f64, S)) -> Self {
-        let (h, dh, sample) = first;
-        Search { t: first_point(t_prev, t_hi), h, dh, sample, evals: 1, inside: None, outside: None, step: 0.02 * t_hi, t_hi, ending: Ending::Root }
+    pub fn restart(&mut self, t_prev: f64, t_hi: f64, first: &(f64, f64, S)) {
+        self.t = first_point(t_prev, t_hi);
+        self.feed(first);
+        self.evals = 1;
+        (self.inside, self.outside) = (None, None);
+        self.step = 0.02 * t_hi;
+        self.t_hi = t_hi;
+        self.ending = Ending::Root;
     }
 
     /// The evaluation at the point the last `next` asked for.
     #[inline(always)]
-    pub fn feed(&mut self, (h, dh, sample): (f64, f64, S)) {
-        (self.h, self.dh, self.sample) = (h, dh, sample);
+    pub fn feed(&mut self, e: &(f64, f64, S)) {
+        self.h = e.0;
+        self.dh = e.1;
+        self.sample = e.2;
         self.evals += 1;
     }
 

@@ -31,6 +31,11 @@ use crate::state::{wrap, Seed};
 
 /// Most squashed runs of one primitive that get sites (the largest losses win).
 pub const MAX_RUNS_PER_PRIMITIVE: usize = 4;
+/// Least fan loss of a squashed run that gets sites, as a share of its primitive's lone area
+/// (`pi (R/2)^2`). Each site's bulge restores about its share of its object's loss, so the
+/// bulges of a run that lost less could move the area by about a two-thousandth of the
+/// default `volume.tolerance` (0.2%), and every evaluation near them would still visit them.
+pub const MIN_RUN_LOSS: f64 = 1e-6;
 /// Most correction passes of `controlled` mode in one bulge update: each sets the gains by a
 /// coupled Newton step (`jacobian`) from the areas measured after the pass before and
 /// re-migrates only the seeds that a bulge whose strength changed reaches. (Over 20 landing
@@ -103,8 +108,10 @@ pub fn find_sites(parent: u32, seeds: &[Seed], r: f64, merge: bool, out: &mut Ve
             }
             // a run that lost nothing (each seed at or past its equilibrium distance) would make
             // bulges of strength 0 in either mode, which every evaluation near them still visits
-            // (session 13: in `funnel-36-low`, dozens of them on a fused object)
-            if fan > 0.0 {
+            // (session 13: in `funnel-36-low`, dozens of them on a fused object), and one that
+            // lost next to nothing bulges of next to no strength (session 37: a hair's squash
+            // of `funnel-36-low`, 8e-10 at the initial gain)
+            if fan * dtheta > MIN_RUN_LOSS * std::f64::consts::PI * r * r {
                 scratch.push((fan * dtheta, d * dtheta / r, k, len));
             }
         }

@@ -76,7 +76,9 @@ pub struct PrimOut {
     /// Per seed, `t - t0` as the step's bulge-free pass found it, before it wrote them: how far
     /// the bulges had moved the seed off its last bulge-free root, where the pass with the new
     /// bulges starts it (`Pass::start`); empty where the primitive was lone in that pass (no
-    /// bulge reached its seeds). Written and read within one bulge update.
+    /// bulge reached its seeds). In a correction pass, each seed's first-order move under the
+    /// pass's gain steps (`predicted_move`), where that pass starts it. Written and read within
+    /// one bulge update.
     pub shift: Vec<f64>,
     /// Its obstacle rays, kept while its centre stays where they were cast from.
     rays: Rays,
@@ -133,17 +135,30 @@ pub struct Ctx<'a> {
     /// The guard's snapshots so far (`World::snapshots`): a primitive whose seeds have not been
     /// saved for the last one yet saves them before its pass writes them (`PrimOut::saved`).
     pub snapshot: u64,
+    /// In a correction pass, `(object id, new gain / last gain)` of each object whose gain it
+    /// stepped, sorted by id; empty elsewhere.
+    pub gain_ratios: &'a [(u32, f64)],
+}
+
+impl Ctx<'_> {
+    /// Object `object`'s gain ratio in this correction pass (`gain_ratios`; 1 where its gain
+    /// did not change).
+    fn gain_ratio(&self, object: u32) -> f64 {
+        self.gain_ratios.binary_search_by_key(&object, |&(o, _)| o).map_or(1.0, |k| self.gain_ratios[k].1)
+    }
 }
 
 /// Which pass a migration is: the bulge-free first pass starts from and writes `t0` (and
 /// remembers `t_eq` where the seed is not squashed, and each seed's `PrimOut::shift`); a pass
 /// with bulges starts from `t`, except the pass with the bulges a bulge update just placed,
-/// which starts from `t0 + shift` (see `Pass::start`).
+/// which starts from `t0 + shift`, and a correction pass of `controlled` mode, which starts
+/// from `t` plus the seed's predicted move (see `Pass::start`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pass {
     BulgeFree,
     WithBulges,
     NewBulges,
+    Correction,
 }
 
 impl Pass {
@@ -152,15 +167,41 @@ impl Pass {
     /// update placed them, so a seed's root with the new bulges lies about as far off its new
     /// bulge-free root `t0` as its root with the last bulges lay off the last `t0`. Started
     /// from `t0`, as until session 27, a seed that the bulges move by more than the tracking
-    /// step took a second or third evaluation.
+    /// step took a second or third evaluation. A correction pass scales its objects' bulges,
+    /// and its seeds start where their gain terms put the root (`predicted_move`). Started from
+    /// `t`, as until session 37, the first correction of a landing `rain-1000` step (from step
+    /// 150) made 1.39 evaluations a migrated seed, now 1.11 (both passes over steps 121-240:
+    /// 1.18, now 1.06).
     fn start(self, s: &Seed, shift: f64, t_hi: f64) -> f64 {
         match self {
             Pass::BulgeFree => s.t0,
             Pass::WithBulges => s.t,
             Pass::NewBulges => (s.t0 + shift).clamp(0.0, t_hi),
+            Pass::Correction => (s.t + shift).clamp(0.0, t_hi),
         }
     }
 }
+
+/// The first-order move of a seed's root (gain terms `g` at its root, primitive of radius of
+/// influence `r`) when a correction pass scales its own object's gained bulges by `own` and
+/// those of the object that contracts it most by `other` (each the ratio of the object's new
+/// gain to its last): `dG = (own - 1) g.own - (other - 1) g.other` (eq. [5]: another object's
+/// bulges raise its field and so lower `G_i`), `dt = -dG / (dG/dt)`; 0 where the slope is not
+/// that of a root crossed outward, and at most `MAX_PREDICTED_MOVE` of `r` either way. It only
+/// places the migration's first evaluation, which finds the root to the pass's tolerance.
+fn predicted_move(g: &GainTerms, own: f64, other: f64, r: f64) -> f64 {
+    // (a NaN slope too)
+    if g.slope >= 0.0 || g.slope.is_nan() {
+        return 0.0;
+    }
+    let dg = (own - 1.0) * g.own - (other - 1.0) * g.other;
+    let bound = MAX_PREDICTED_MOVE * r;
+    (-dg / g.slope).clamp(-bound, bound)
+}
+
+/// Largest predicted move of a seed in a correction pass, as a fraction of its primitive's
+/// radius of influence: a shallow slope would predict a far root that its own terms bound.
+const MAX_PREDICTED_MOVE: f64 = 0.05;
 
 /// Whether primitive `i` is alone: no other primitive of its object is near, and no other
 /// object's field can reach `Iso` anywhere within `R_i / 2` of its centre (a bound: each
@@ -231,7 +272,7 @@ fn rigid0(pass: Pass, new: u8, old: u8) -> u8 {
     match pass {
         Pass::BulgeFree if new & flags::RIGID != 0 => flags::RIGID0,
         Pass::BulgeFree => 0,
-        Pass::WithBulges | Pass::NewBulges => old & flags::RIGID0,
+        Pass::WithBulges | Pass::NewBulges | Pass::Correction => old & flags::RIGID0,
     }
 }
 
@@ -347,6 +388,24 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
     // (`Ctx::changed`): `out.moving` marks those seeds (a primitive alone places all of its own)
     let selective = !ctx.changed.is_empty() && !alone;
     let any_reached = !selective || mark_reached(ctx, i, seeds, pass, out);
+    if pass == Pass::Correction {
+        // the gain ratios looked up once a primitive, and once a run of seeds that one other
+        // object contracts most (a search for each seed cost about what the start saves)
+        let own = ctx.gain_ratio(prims.object[i]);
+        let mut other = (NONE, 1.0);
+        out.shift.clear();
+        out.shift.resize(seeds.len(), 0.0);
+        for (k, (g, shift)) in out.gains.iter().zip(out.shift.iter_mut()).enumerate() {
+            // (a seed that stays, or that no gained bulge reaches, does not move)
+            if (selective && !out.moving[k]) || (g.own == 0.0 && g.other <= 0.0) {
+                continue;
+            }
+            if g.other > 0.0 && g.other_object != other.0 {
+                other = (g.other_object, ctx.gain_ratio(g.other_object));
+            }
+            *shift = predicted_move(g, own, if g.other > 0.0 { other.1 } else { 1.0 }, r);
+        }
+    }
     if !alone && any_reached {
         // a seed that keeps its place needs no list (NaN: no window), nor does a sector of such
         let skip = |k: usize| selective && !out.moving[k];
@@ -405,7 +464,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
             let c = (ISO - crate::kernel::wyvill(t * t / (r * r))).min(0.0);
             let (t0, t_eq) = match pass {
                 Pass::BulgeFree => (t, if c < 0.0 { seed.t_eq } else { t }),
-                Pass::WithBulges | Pass::NewBulges => (seed.t0, seed.t_eq),
+                Pass::WithBulges | Pass::NewBulges | Pass::Correction => (seed.t0, seed.t_eq),
             };
             let squashed = if c < 0.0 { flags::SQUASHED } else { 0 };
             *seed = Seed { t, t0, t_eq, c, flags: flags::VALID | flags::CLAMPED | squashed, evals: 0, dominated_by: NONE, c_obstacle: c, contracted: false };
@@ -476,7 +535,7 @@ pub fn migrate_primitive(ctx: &Ctx, i: usize, seeds: &mut [Seed], out: &mut Prim
         f |= rigid0(pass, f, seed.flags);
         let (t0, t_eq) = match pass {
             Pass::BulgeFree => (m.t, if c < 0.0 { seed.t_eq } else { m.t }),
-            Pass::WithBulges | Pass::NewBulges => (seed.t0, seed.t_eq),
+            Pass::WithBulges | Pass::NewBulges | Pass::Correction => (seed.t0, seed.t_eq),
         };
         *seed = Seed {
             t: m.t,

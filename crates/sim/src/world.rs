@@ -255,6 +255,9 @@ pub struct World {
     /// For each bulge (index - bodies): whether it is new (second pass) or this correction pass
     /// changed its strength: the seeds it reaches migrate again.
     pub(crate) bulge_changed: Vec<bool>,
+    /// For a correction pass, `(object id, new gain / last gain)` of each object whose gain it
+    /// stepped, sorted by id (`migrate::Ctx::gain_ratios`).
+    pub(crate) gain_ratios: Vec<(u32, f64)>,
     /// Bulges placed so far on each body primitive in this update (their id slot).
     pub(crate) bulge_slots: Vec<u32>,
     pub(crate) bulge_scratch: BulgeScratch,
@@ -410,6 +413,7 @@ impl World {
             new_bulges_from: bodies,
             surfaced: vec![0; bodies],
             bulge_changed: Vec::new(),
+            gain_ratios: Vec::new(),
             bulge_slots: Vec::new(),
             bulge_scratch: BulgeScratch::default(),
             id_scratch: IdScratch::default(),
@@ -833,6 +837,7 @@ impl World {
             changed: if matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }) { &self.bulge_changed } else { &[] },
             gains: self.fade_controlled > 0.0 && matches!(job, Job::Migrate { subset: Subset::ReachedByChangedBulges, .. }),
             snapshot: self.snapshots,
+            gain_ratios: if matches!(job, Job::Migrate { pass: Pass::Correction, .. }) { &self.gain_ratios } else { &[] },
         };
         let n = self.n_seeds;
         let (affected, outs) = (&self.affected, &mut self.outs);

@@ -233,7 +233,7 @@ fn rain_250_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(hash, RAIN_250_PINNED, "rain-250's hash changed: 0x{hash:016x}");
 }
 
-const RAIN_250_PINNED: u64 = 0x1bfd7fa646058056;
+const RAIN_250_PINNED: u64 = 0x03b1dba15c87c4b6;
 
 #[test]
 fn a_frames_boundaries_built_in_tasks_are_those_built_in_one() {
@@ -311,9 +311,9 @@ fn volume_preservation_ends_on_its_pinned_hashes() {
 }
 
 const PINNED_VOLUME: &[(&str, VolumeMode, u64)] = &[
-    ("funnel-36-high", VolumeMode::Controlled, 0x8387e45c45ed9fc1),
+    ("funnel-36-high", VolumeMode::Controlled, 0x5105651e8c92f44d),
     ("funnel-36-high", VolumeMode::Paper, 0x4ca408a059c6c6d3),
-    ("clay", VolumeMode::Controlled, 0x558ebb8757a9c744),
+    ("clay", VolumeMode::Controlled, 0x2d85d9392e5761a4),
 ];
 
 const PINNED: &[(&str, u64)] = &[

@@ -317,7 +317,9 @@ fn a_step_holds_the_bulges_of_the_objects_at_their_goals_and_updates_the_others(
     full_evals.sort_unstable();
     let (p, f) = (partial_evals[partial_evals.len() / 2], full_evals[full_evals.len() / 2]);
     println!("{partial} steps held some objects, median update {p} evaluations; full updates at rest {} (median {f})", full_evals.len());
-    assert!(partial >= 100, "{partial} steps held some objects' bulges");
+    // (138 such steps until session 37, whose correction passes start each seed at its predicted
+    // root: more steps hold every object, 485 -> 547 of the 900, and 98 hold some)
+    assert!(partial >= 80, "{partial} steps held some objects' bulges");
     assert!(2 * p <= f, "a step holding some objects updates for {p} evaluations against a full update's {f}");
     assert!(worst <= 0.005, "area_error_max at rest {worst}");
 }

@@ -403,12 +403,16 @@ impl World {
             let mut changed = false;
             self.bulge_changed.clear();
             self.bulge_changed.resize(self.prims.len() - self.bodies, false);
+            self.gain_ratios.clear();
             for (row, &idx) in system.rows().iter().zip(rows.iter()) {
                 if row.step == 0.0 {
                     continue;
                 }
                 let ObjectBulges { object, first, end, .. } = per_object[idx];
                 let g1 = row.gain + row.step;
+                if row.gain > 0.0 {
+                    self.gain_ratios.push((object, g1 / row.gain));
+                }
                 self.controllers.get_mut(object).expect("inserted above").gain = g1;
                 self.set_gain(first, end, fp, g1);
                 self.bulge_changed[first - self.bodies..end - self.bodies].fill(true);
@@ -418,8 +422,9 @@ impl World {
             if !changed {
                 break;
             }
+            self.gain_ratios.sort_unstable_by_key(|&(o, _)| o);
             self.mark_affected();
-            m.correction_evals += self.migrate(Pass::WithBulges, Subset::ReachedByChangedBulges, track, false, false, m);
+            m.correction_evals += self.migrate(Pass::Correction, Subset::ReachedByChangedBulges, track, false, false, m);
             m.correction_passes += 1;
         }
     }

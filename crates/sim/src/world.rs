@@ -893,17 +893,31 @@ impl World {
         outline
     }
 
+    /// The seed estimate of the area of the object of body primitives `bodies`
+    /// (`Boundaries::object_area`, built in `scratch`): for one primitive whose seeds are all
+    /// valid, the area its last migration left (`PrimOut::fan_area`, the same bits), without
+    /// reading its seeds again (in the falling `rain-4000` the objects' areas read 13 MB of seeds
+    /// a step).
+    fn object_area(&self, scratch: &mut Boundaries, bodies: &[u32]) -> f64 {
+        match bodies {
+            &[i] if !self.outs[i as usize].fan_area.is_nan() => self.outs[i as usize].fan_area,
+            _ => scratch.object_area(&self.prims, &self.seeds, self.n_seeds, &self.axes, bodies),
+        }
+    }
+
     /// Every object's area, the sum of its loops' (`Boundaries::object_area`, the loops
     /// `build_boundaries` would make for it), measured in tasks (`in_tasks`).
     fn measure_object_areas(&mut self) {
-        let (prims, seeds, outs, axes, n, objects) = (&self.prims, &self.seeds, &self.outs, &self.axes, self.n_seeds, &self.objects);
-        let measured = in_tasks(&self.pool, self.threads, objects.len(), &mut self.area_tasks, |range, (b, areas)| {
+        let mut tasks = std::mem::take(&mut self.area_tasks);
+        let this = &*self;
+        let measured = in_tasks(&this.pool, this.threads, this.objects.len(), &mut tasks, |range, (b, areas)| {
             areas.clear();
-            areas.extend(objects[range].iter().map(|o| object_area(b, prims, seeds, outs, n, axes, &o.bodies)));
+            areas.extend(this.objects[range].iter().map(|o| this.object_area(b, &o.bodies)));
         });
         for (o, &area) in self.objects.iter_mut().zip(measured.iter().flat_map(|(_, areas)| areas)) {
             o.area = area;
         }
+        self.area_tasks = tasks;
     }
 
     fn init_rest_shares(&mut self) {
@@ -1232,18 +1246,6 @@ fn in_tasks<'s, S: Send + Default>(pool: &rayon::ThreadPool, threads: usize, len
         _ => pool.install(|| scratch.par_iter_mut().enumerate().for_each(|(c, s)| job(c * per..((c + 1) * per).min(len), s))),
     }
     scratch
-}
-
-/// The seed estimate of the area of the object of body primitives `bodies`
-/// (`Boundaries::object_area`, built in `scratch`): for one primitive whose seeds are all valid,
-/// the area its last migration left (`PrimOut::fan_area`, the same bits), without reading its
-/// seeds again (in the falling `rain-4000` the objects' areas read 13 MB of seeds a step).
-#[allow(clippy::too_many_arguments)]
-fn object_area(scratch: &mut Boundaries, prims: &Primitives, seeds: &[Seed], outs: &[PrimOut], n: usize, axes: &[DVec2], bodies: &[u32]) -> f64 {
-    match bodies {
-        &[i] if !outs[i as usize].fan_area.is_nan() => outs[i as usize].fan_area,
-        _ => scratch.object_area(prims, seeds, n, axes, bodies),
-    }
 }
 
 /// The fewest items a task of `task_size` takes: an object's area takes about a microsecond, and

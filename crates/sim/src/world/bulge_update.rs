@@ -16,7 +16,7 @@ use crate::migrate::Pass;
 use crate::state::{Primitive, NONE};
 use crate::volume::{bulge_position, find_sites, paper_strength, Site, BULGE_ID_BASE, MAX_CORRECTIONS, MAX_STRENGTH};
 
-use super::{in_tasks, ms, object_area, Subset, World, HOLD_SHARE, HOLD_SPEED, HOLD_TOLERANCES};
+use super::{in_tasks, ms, Subset, World, HOLD_SHARE, HOLD_SPEED, HOLD_TOLERANCES};
 
 impl World {
     /// In `controlled` mode (faded in), a step whose objects that nothing approaches faster
@@ -68,9 +68,8 @@ impl World {
         let mut tasks = std::mem::take(&mut self.hold_tasks);
         let this = &*self;
         let decided = in_tasks(&this.pool, this.threads, this.objects.len(), &mut tasks, |range, (b, out)| {
-            let area = |o: &ObjectInfo, b: &mut crate::boundary::Boundaries| object_area(b, &this.prims, &this.seeds, &this.outs, this.n_seeds, &this.axes, &o.bodies);
             out.clear();
-            out.extend(this.objects[range].iter().map(|o| this.holds[o.bodies[0] as usize] && !this.within_goal(o, || area(o, b))));
+            out.extend(this.objects[range].iter().map(|o| this.holds[o.bodies[0] as usize] && !this.within_goal(o, || this.object_area(b, &o.bodies))));
         });
         for (k, _) in decided.iter().flat_map(|(_, out)| out).enumerate().filter(|&(_, &out)| out) {
             for &i in &self.objects[k].bodies {
@@ -112,8 +111,7 @@ impl World {
         for o in &self.objects {
             let (holds, affected) = (&self.holds, &self.affected);
             let moved = holds[o.bodies[0] as usize] && o.bodies.iter().any(|&i| affected[i as usize]);
-            let area = || object_area(&mut scratch, &self.prims, &self.seeds, &self.outs, self.n_seeds, &self.axes, &o.bodies);
-            let out = moved && !self.within_goal(o, area);
+            let out = moved && !self.within_goal(o, || self.object_area(&mut scratch, &o.bodies));
             kicked |= out;
             if out {
                 m.held_bodies -= o.bodies.len() as u32;
@@ -453,15 +451,17 @@ impl World {
     /// `None`) into `out`, measured in tasks (`in_tasks`). Each area is one object's sum: the
     /// same bits on any thread count.
     fn object_areas(&mut self, objects: &[Option<usize>], out: &mut Vec<f64>) {
-        let (prims, seeds, outs, axes, n, all) = (&self.prims, &self.seeds, &self.outs, &self.axes, self.n_seeds, &self.objects);
-        let measured = in_tasks(&self.pool, self.threads, objects.len(), &mut self.area_tasks, |range, (b, areas)| {
+        let mut tasks = std::mem::take(&mut self.area_tasks);
+        let this = &*self;
+        let measured = in_tasks(&this.pool, this.threads, objects.len(), &mut tasks, |range, (b, areas)| {
             areas.clear();
-            areas.extend(objects[range].iter().map(|x| x.map_or(0.0, |x| object_area(b, prims, seeds, outs, n, axes, &all[x].bodies))));
+            areas.extend(objects[range].iter().map(|x| x.map_or(0.0, |x| this.object_area(b, &this.objects[x].bodies))));
         });
         out.clear();
         for (_, areas) in measured {
             out.extend_from_slice(areas);
         }
+        self.area_tasks = tasks;
     }
 
     /// Sets the strengths of bulges `first..end` (one object's) for controller gain `gain`.

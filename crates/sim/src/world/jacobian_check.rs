@@ -8,7 +8,7 @@ use super::*;
 /// Object `ob`'s area as the update measures it.
 fn area(w: &World, ob: &ObjectBulges) -> f64 {
     let mut scratch = Boundaries::default();
-    object_area(&mut scratch, &w.prims, &w.seeds, &w.outs, w.n_seeds, &w.axes, &w.objects[ob.index.expect("an object")].bodies)
+    w.object_area(&mut scratch, &w.objects[ob.index.expect("an object")].bodies)
 }
 
 /// `dA/dg` of object `row`'s area for object `col`'s gain, from its primitives' shares.
